@@ -373,10 +373,18 @@ impl Model for QuarterCar {
         let var = real(vr)?;
         phase.may_set(var.causality(), var.variability()).map_err(|why| format!("{} {why}", var.name()))?;
         match role(var) {
-            Role::Parameter(p) => p.check(value).map_err(|e| e.to_string()),
-            _ if value.is_finite() => Ok(()),
-            _ => Err(format!("{} = {value} refused: must be finite", var.name())),
+            Role::Parameter(p) => p.check(value).map_err(|e| e.to_string())?,
+            _ if !value.is_finite() => return Err(format!("{} = {value} refused: must be finite", var.name())),
+            _ => {}
         }
+        let (lo, hi) = var.range();
+        if value < lo || value > hi {
+            return Err(format!(
+                "{} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml",
+                var.name()
+            ));
+        }
+        Ok(())
     }
 
     fn set_real(&mut self, vr: u32, value: f64) {
@@ -414,6 +422,7 @@ impl Model for QuarterCar {
     fn check_integer(&self, vr: u32, value: i32, phase: Phase) -> Result<(), String> {
         let var = IntegerVar::from_vr(vr).ok_or_else(|| no_variable::<Self>(vr, "Integer"))?;
         phase.may_set(var.causality(), var.variability()).map_err(|why| format!("{} {why}", var.name()))?;
+        let (lo, hi) = var.range();
         match var {
             IntegerVar::roadType if RoadType::from_code(value).is_none() => {
                 Err(format!("roadType = {value} refused: must be 0 … 7"))
@@ -421,6 +430,10 @@ impl Model for QuarterCar {
             IntegerVar::roadClass if !(1..=8).contains(&value) => {
                 Err(format!("roadClass = {value} refused: must be 1 (A) … 8 (H)"))
             }
+            _ if !(lo..=hi).contains(&value) => Err(format!(
+                "{} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml",
+                var.name()
+            )),
             _ => Ok(()),
         }
     }

@@ -860,12 +860,20 @@ fn non_physical_parameters_are_refused() {
             (fmi().set_integer)(c, [v].as_ptr(), 1, [bad].as_ptr())
         });
     }
+    // Below the XML's min="0" (no physical rule of their own): refused when set.
+    for (name, value) in [("roadLength", -1.0), ("v", -20.0), ("w", -f64::MIN_POSITIVE), ("roadFrequency", -1.0)] {
+        for me in [false, true] {
+            let (inst, _) = reach(me, St::Instantiated);
+            let shown = format!("{name} = {value} refused: outside [min, max] = [0, inf] of modelDescription.xml");
+            refused(&inst, &format!("{name} = {value}"), &["fmi2SetReal", &shown], set_real_call(vr(name), value));
+        }
+    }
     // A built-in road that its parameters cannot make: refused when the
     // model is initialized (each value alone may be valid).
     for (road, real, value, words) in [
         (3, "roadLength", 0.0, "roadType BumpHalfSine needs roadLength > 0 and v > 0"),
         (2, "v", 0.0, "roadType Ramp needs roadLength > 0 and v > 0"),
-        (5, "roadLength", -1.0, "roadType Pothole needs roadLength > 0 and v > 0"),
+        (5, "roadLength", 0.0, "roadType Pothole needs roadLength > 0 and v > 0"),
         (6, "roadFrequency", 0.0, "roadType Sine needs roadFrequency > 0"),
         (7, "w", 0.0, "roadType Iso8608 needs v > 0 and w > 0"),
     ] {

@@ -58,6 +58,26 @@ fn inconsistencies_fail_with_a_message_naming_the_variable() {
             "'bodyFixed' (index 8): causality=\"input\", variability=\"fixed\"",
         ),
         (r#"<Unknown index="19"/>"#, "", "'tireForce' (index 19) is missing from ModelStructure/InitialUnknowns"),
+        (
+            r#"<Real unit="kg" start="317.5" min="0"/>"#,
+            r#"<Real unit="kg" start="317.5" min="400"/>"#,
+            "'m_A' (index 1): start = 317.5 is outside [min, max] = [400, inf]",
+        ),
+        (
+            r#"<Real unit="kg" start="317.5" min="0"/>"#,
+            r#"<Real unit="kg" start="317.5" min="0" max="-1"/>"#,
+            "'m_A' (index 1): min = 0 is above max = -1",
+        ),
+        (
+            r#"<Real unit="kg" start="317.5" min="0"/>"#,
+            r#"<Real unit="kg" start="317.5" min="zero"/>"#,
+            "'m_A' (index 1): min 'zero' is not a valid Real",
+        ),
+        (
+            r#"<Integer start="0" min="0" max="7"/>"#,
+            r#"<Integer start="0" min="0" max="7.5"/>"#,
+            "max '7.5' is not a valid Integer",
+        ),
         (r#"start="317.5""#, r#"start="heavy""#, "'m_A' (index 1): start value 'heavy' is not a valid Real"),
         (r#"guid="{61588c91-2c8a-4da9-9de2-5a5e86ebe334}""#, r#"guid="""#, "guid attribute is empty"),
         (r#"<Category name="logStatusError""#, r#"<Category name="logErrors""#, "must declare 'logStatusError'"),

@@ -113,6 +113,10 @@ struct TypeAttrs {
     unit: Option<String>,
     #[serde(rename = "@derivative")]
     derivative: Option<usize>,
+    #[serde(rename = "@min")]
+    min: Option<String>,
+    #[serde(rename = "@max")]
+    max: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -173,6 +177,8 @@ struct Var {
     variability: String,
     initial: Option<String>,
     start: Option<String>,
+    /// min and max (Real and Integer; absent bounds are ±infinity or the i32 limits).
+    range: Option<(String, String)>,
     /// 1-based index of the state this variable is the derivative of.
     derivative: Option<usize>,
 }
@@ -265,6 +271,7 @@ fn check_variable(index: usize, sv: &ScalarVariable, units: &BTreeSet<&str>) -> 
             fail(format!("{what}: start value '{start}' is not a valid {ty}"));
         }
     }
+    let range = check_range(&what, ty, attrs);
     if ty == "Real" {
         match &attrs.unit {
             None => fail(format!("{what} has no unit")),
@@ -283,8 +290,49 @@ fn check_variable(index: usize, sv: &ScalarVariable, units: &BTreeSet<&str>) -> 
         variability,
         initial,
         start: attrs.start.clone(),
+        range,
         derivative: attrs.derivative,
     }
+}
+
+/// min ≤ start ≤ max, as Rust literals of the type (None for other types).
+fn check_range(what: &str, ty: &str, attrs: &TypeAttrs) -> Option<(String, String)> {
+    let bound = |b: &Option<String>, name: &str, default: f64| -> f64 {
+        match b {
+            None => default,
+            Some(text) => {
+                let parsed = match ty {
+                    "Real" => text.trim().parse::<f64>().ok().filter(|v| !v.is_nan()),
+                    "Integer" => text.trim().parse::<i32>().ok().map(f64::from),
+                    _ => fail(format!("{what}: {name} is only defined for Real and Integer variables")),
+                };
+                parsed.unwrap_or_else(|| fail(format!("{what}: {name} '{text}' is not a valid {ty}")))
+            }
+        }
+    };
+    if !matches!(ty, "Real" | "Integer") {
+        bound(&attrs.min, "min", 0.0);
+        bound(&attrs.max, "max", 0.0);
+        return None;
+    }
+    let (lo, hi) = (bound(&attrs.min, "min", f64::NEG_INFINITY), bound(&attrs.max, "max", f64::INFINITY));
+    if lo > hi {
+        fail(format!("{what}: min = {lo} is above max = {hi}"));
+    }
+    if let Some(start) = attrs.start.as_deref().and_then(|s| s.trim().parse::<f64>().ok())
+        && !(lo..=hi).contains(&start)
+    {
+        fail(format!("{what}: start = {start} is outside [min, max] = [{lo}, {hi}]"));
+    }
+    let lit = |v: f64| match (ty, v) {
+        ("Real", v) if v == f64::INFINITY => "f64::INFINITY".to_string(),
+        ("Real", v) if v == f64::NEG_INFINITY => "f64::NEG_INFINITY".to_string(),
+        ("Real", v) => format!("{v:?}_f64"),
+        (_, v) if v == f64::INFINITY => "i32::MAX".to_string(),
+        (_, v) if v == f64::NEG_INFINITY => "i32::MIN".to_string(),
+        (_, v) => format!("{}_i32", v as i32),
+    };
+    Some((lit(lo), lit(hi)))
 }
 
 fn check_structure(md: &Fmi, vars: &[Var]) {
@@ -440,6 +488,13 @@ fn rust_enum(out: &mut String, enum_name: &str, ty: &str, rust_ty: &str, vars: &
         "    /// Its start value, where the XML gives one.\n    pub const fn start(self) -> Option<{rust_ty}> {{\n        {}\n    }}",
         arms(&|v| start(v))
     );
+    if matches!(ty, "Real" | "Integer") {
+        let _ = writeln!(
+            out,
+            "    /// Its [min, max] (unbounded sides are the type's extremes).\n    pub const fn range(self) -> ({rust_ty}, {rust_ty}) {{\n        {}\n    }}",
+            arms(&|v| v.range.as_ref().map(|(lo, hi)| format!("({lo}, {hi})")).unwrap_or_default())
+        );
+    }
     let _ = writeln!(out, "}}\n");
 }
 
