@@ -518,6 +518,22 @@ impl Model for QuarterCar {
                 _ => Err(format!("y_road: derivative order {order} refused: orders 1 and 2 are provided")),
             };
         }
+        if let Role::Metric(m) = role(var) {
+            if !(1..=2).contains(&order) {
+                return Err(format!("{}: derivative order {order} refused: orders 1 and 2 are provided", var.name()));
+            }
+            let rate = self.sim.model(self.mode).output_rate(&self.x, &[u[0], u[1], u[2]]);
+            let (i, ds, scale) = match m {
+                Metric::RmsBodyAcceleration => (0, rate[out::A_A], 1.0),
+                Metric::Aw => (1, self.metrics.weighted_rate(&self.wk), 1.0),
+                Metric::RmsTravel => (2, rate[out::SUSPENSION_TRAVEL], 1.0),
+                Metric::RmsTireLoad => {
+                    let load = self.params.static_tire_load();
+                    (3, rate[out::TIRE_FORCE], if load > 0.0 { 1.0 / load } else { 0.0 })
+                }
+            };
+            return Ok(scale * self.metrics.rms_derivatives(i, ds)[(order - 1) as usize]);
+        }
         let Role::Output(i) = role(var) else {
             return Err(format!("{} is not a continuous output", var.name()));
         };

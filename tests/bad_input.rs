@@ -7,9 +7,8 @@
 //! change nothing else: the instance's whole state (fmi2GetFMUstate,
 //! serialized) is compared before and after.
 //!
-//! The tests marked `#[ignore]` reproduce FMU defects found by
-//! tests/random_calls.rs; they fail until the FMU is fixed
-//! (`cargo test --test bad_input -- --ignored`).
+//! A defect found here or by tests/random_calls.rs gets a test marked
+//! `#[ignore]` until it is fixed (none are open).
 #![cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
 
 mod common;
@@ -1061,7 +1060,6 @@ fn an_accepted_step_has_finite_outputs() {
 }
 
 #[test]
-#[ignore = "open: fmi2GetRealOutputDerivatives refuses the accumulated ride-metric outputs (README, capability table)"]
 fn output_derivatives_of_every_continuous_output() {
     let (inst, _) = reach(false, St::StepComplete);
     for v in spec::variables()

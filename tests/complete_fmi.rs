@@ -1069,3 +1069,54 @@ fn null_value_pointers_of_the_new_functions_are_refused() {
         inst.log.assert_error(&["value[] is NULL but n = 1"]);
     }
 }
+
+/// The ride metrics' output derivatives against central differences of the
+/// metric outputs themselves, stepped with δ = 1e-5 s around T = 1 s on a
+/// 2 Hz sine road (every signal moves smoothly; a held F_A would make a_A
+/// jump at each communication point).
+#[test]
+fn ride_metric_output_derivatives_match_central_differences() {
+    const METRICS: [Vr; 4] = [70, 71, 72, 73];
+    let inst = Instance::new("metric_derivatives", true);
+    // roadType 6 (sine), 2 cm at 2 Hz.
+    // SAFETY: one-element arrays.
+    let s = unsafe { (fmi().set_integer)(inst.raw(), [50].as_ptr(), 1, [6].as_ptr()) };
+    assert_eq!(s, OK);
+    assert_eq!(inst.set_real(&[51, 54], &[0.02, 2.0]), OK);
+    initialize(&inst, None);
+    let mut t = 0.0;
+    let mut step = |inst: &Instance, h: f64| {
+        assert_eq!(inst.do_step(t, h), OK);
+        t += h;
+    };
+    for _ in 0..999 {
+        step(&inst, 1e-3);
+    }
+    let d = 1e-5;
+    for _ in 0..99 {
+        step(&inst, d);
+    }
+    let before = inst.real(&METRICS);
+    step(&inst, d);
+    let now = inst.real(&METRICS);
+    let (s1, d1) = inst.get_real_output_derivatives(&METRICS, &[1; 4]);
+    let (s2, d2) = inst.get_real_output_derivatives(&METRICS, &[2; 4]);
+    assert_eq!((s1, s2), (OK, OK), "{:?}", inst.log.errors());
+    step(&inst, d);
+    let after = inst.real(&METRICS);
+    for k in 0..4 {
+        let fd1 = (after[k] - before[k]) / (2.0 * d);
+        let fd2 = (after[k] - 2.0 * now[k] + before[k]) / (d * d);
+        eprintln!(
+            "metric {}: d1 {:.9e} (fd rel. {:.1e}), d2 {:.9e} (fd rel. {:.1e})",
+            METRICS[k],
+            d1[k],
+            (d1[k] - fd1).abs() / fd1.abs(),
+            d2[k],
+            (d2[k] - fd2).abs() / fd2.abs()
+        );
+        assert!(d1[k] != 0.0 && d2[k] != 0.0, "metric {}: a zero derivative tests nothing", METRICS[k]);
+        assert!((d1[k] - fd1).abs() <= 1e-6 * fd1.abs(), "metric {}: d/dt {} vs {fd1}", METRICS[k], d1[k]);
+        assert!((d2[k] - fd2).abs() <= 1e-5 * fd2.abs(), "metric {}: d2/dt2 {} vs {fd2}", METRICS[k], d2[k]);
+    }
+}

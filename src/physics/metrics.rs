@@ -216,6 +216,38 @@ impl RideMetrics {
         true
     }
 
+    /// d/dT and d²/dT² of metric `i`'s RMS (0 ∫a_A², 1 ∫a_w², 2 ∫travel²,
+    /// 3 ∫F_dyn²), read as the continuous-time RMS(T) = sqrt(I(T)/T) with
+    /// I' = s², for the signal s at T (the last sample) and its rate `ds`:
+    /// with f = I/T, f' = (s² − f)/T, f'' = 2(s·s' − f')/T,
+    /// RMS' = f'/(2 RMS), RMS'' = f''/(2 RMS) − f'²/(4 RMS³).
+    /// While the RMS is 0 (no time yet, or a signal that was 0 throughout,
+    /// where the true slope is 0 or unbounded) both are reported as 0.
+    pub fn rms_derivatives(&self, i: usize, ds: f64) -> [f64; 2] {
+        let s = match i {
+            0 => self.last.a_body,
+            1 => self.a_w_last,
+            2 => self.last.travel,
+            _ => self.last.tire_force,
+        };
+        let t = self.time;
+        let f = if t > 0.0 { self.integrals[i] / t } else { 0.0 };
+        if f.is_nan() || f <= 0.0 {
+            return [0.0, 0.0];
+        }
+        let rms = f.sqrt();
+        let fp = (s * s - f) / t;
+        let fpp = 2.0 * (s * ds - fp) / t;
+        [fp / (2.0 * rms), fpp / (2.0 * rms) - fp * fp / (4.0 * rms * rms * rms)]
+    }
+
+    /// The rate of the weighted acceleration at the last sample:
+    /// d/dt (c·w) = c·(A w + b·a_A).
+    pub fn weighted_rate(&self, filter: &WkFilter) -> f64 {
+        let w = SVector::<f64, NW>::from(self.filter);
+        (filter.c * (filter.a * w + filter.b * self.last.a_body))[0]
+    }
+
     /// The metrics so far (zero before any time has passed).
     pub fn values(&self, static_load: f64) -> RideValues {
         let rms = |i: usize| if self.time > 0.0 { (self.integrals[i] / self.time).sqrt() } else { 0.0 };
@@ -251,6 +283,35 @@ mod tests {
             let g = f.gain(freq);
             assert!((g / w - 1.0).abs() < 2e-3, "{freq} Hz: {g} vs {w}");
         }
+    }
+
+    #[test]
+    fn rms_derivatives_match_the_closed_form_of_a_running_rms() {
+        // s(t) = a + b·sin(ωt): I(T) = a²T + 2ab(1 − cos ωT)/ω + b²(T/2 − sin 2ωT/(4ω)).
+        let (a, b, w) = (0.3, 1.2, 7.0);
+        let s = |t: f64| a + b * (w * t).sin();
+        let ds = |t: f64| b * w * (w * t).cos();
+        let integral = |t: f64| {
+            a * a * t + 2.0 * a * b * (1.0 - (w * t).cos()) / w + b * b * (t / 2.0 - (2.0 * w * t).sin() / (4.0 * w))
+        };
+        let rms = |t: f64| (integral(t) / t).sqrt();
+        for t in [0.05, 0.4, 1.3, 5.0] {
+            let m = RideMetrics {
+                time: t,
+                integrals: [integral(t), 0.0, 0.0, 0.0],
+                last: Sample { a_body: s(t), ..Sample::default() },
+                ..RideMetrics::default()
+            };
+            let [d1, d2] = m.rms_derivatives(0, ds(t));
+            // Central differences of the closed form, step chosen for each order.
+            let e = 1e-5;
+            let fd1 = (rms(t + e) - rms(t - e)) / (2.0 * e);
+            let e = 1e-4;
+            let fd2 = (rms(t + e) - 2.0 * rms(t) + rms(t - e)) / (e * e);
+            assert!((d1 - fd1).abs() <= 1e-8 * fd1.abs().max(1.0), "T = {t}: {d1} vs {fd1}");
+            assert!((d2 - fd2).abs() <= 1e-5 * fd2.abs().max(1.0), "T = {t}: {d2} vs {fd2}");
+        }
+        assert_eq!(RideMetrics::default().rms_derivatives(0, 1.0), [0.0, 0.0], "before any time");
     }
 
     #[test]
