@@ -5,6 +5,7 @@ use crate::fmi::{Logger, Model, Phase, no_variable, types::fmi2Status};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar};
 use crate::physics::metrics::{RideMetrics, Sample, WkFilter, flush_subnormal};
 use crate::physics::model::{NX, inp, out, st};
+use crate::physics::solver::canonical_step;
 use crate::physics::{Input, Mode, Output, Param, Parameters, Road, RoadParams, RoadType, Simulator, State};
 use serde::{Deserialize, Serialize};
 
@@ -118,8 +119,24 @@ enum Role {
     Derivative(usize),
 }
 
+/// The role of every Real variable, indexed by its position in
+/// `RealVar::ALL` (its discriminant): one load per value on the Get/Set path.
+const ROLES: [Role; RealVar::ALL.len()] = {
+    let mut table = [Role::RoadOutput; RealVar::ALL.len()];
+    let mut i = 0;
+    while i < table.len() {
+        table[i] = role_of(RealVar::ALL[i]);
+        i += 1;
+    }
+    table
+};
+
 #[inline]
 fn role(var: RealVar) -> Role {
+    ROLES[var as usize]
+}
+
+const fn role_of(var: RealVar) -> Role {
     match var {
         RealVar::m_A => Role::Parameter(Param::m_A),
         RealVar::m_R => Role::Parameter(Param::m_R),
@@ -219,12 +236,23 @@ impl QuarterCar {
         &self.x
     }
 
+    #[inline]
     fn outputs(&mut self) -> &Output {
         if !self.y_valid {
-            self.y = self.sim.output(self.mode, &self.x, &self.u, &self.du, self.t, self.t);
-            self.y_valid = true;
+            self.refresh_outputs();
         }
         &self.y
+    }
+
+    #[inline(never)]
+    fn refresh_outputs(&mut self) {
+        self.y = if self.sim.is_linear() {
+            // No profile: the total input is u itself.
+            self.sim.model(Mode::LINEAR).output(&self.x, &self.u, &self.du)
+        } else {
+            self.sim.output(self.mode, &self.x, &self.u, &self.du, self.t, self.t)
+        };
+        self.y_valid = true;
     }
 
     /// Road plus y_S, and its slope, at the current time.
@@ -259,12 +287,11 @@ impl QuarterCar {
     }
 
     fn metric(&self, m: Metric) -> f64 {
-        let v = self.metrics.values(self.params.static_tire_load());
         match m {
-            Metric::RmsBodyAcceleration => v.rms_body_acceleration,
-            Metric::Aw => v.a_w,
-            Metric::RmsTravel => v.rms_travel,
-            Metric::RmsTireLoad => v.rms_tire_load_ratio,
+            Metric::RmsBodyAcceleration => self.metrics.rms(0),
+            Metric::Aw => self.metrics.rms(1),
+            Metric::RmsTravel => self.metrics.rms(2),
+            Metric::RmsTireLoad => self.metrics.values(self.params.static_tire_load()).rms_tire_load_ratio,
         }
     }
 
@@ -650,37 +677,74 @@ impl Model for QuarterCar {
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &Logger) -> Result<(), String> {
-        // Compute into locals: a refused step leaves the model as it was.
-        let (mut x, mut mode) = (self.x, self.mode);
-        if self.sim.is_linear() {
-            let (disc, fresh) = self.sim.linear_solver().discretization(h, t).map_err(|e| e.to_string())?;
-            if fresh {
-                log.log_with(fmi2Status::fmi2OK, || {
-                    format!("new step size h = {h}: discretization computed (one expm)")
-                });
-            }
-            x = if self.du == Input::zeros() { disc.step(&x, &self.u) } else { disc.step_ramp(&x, &self.u, &self.du) };
-        } else {
-            let report = self.sim.step(&mut x, &mut mode, &self.u, &self.du, t, h).map_err(|e| e.to_string())?;
-            if report.switches > 0 {
-                log.log_with(fmi2Status::fmi2OK, || {
-                    format!("t = {t}: {} contact switch(es) in this step", report.switches)
-                });
-            }
+        let hc = canonical_step(h, t);
+        if self.sim.is_linear() { self.step_linear(t, h, hc, log) } else { self.step_piecewise(t, h, hc, log) }
+    }
+}
+
+impl QuarterCar {
+    /// Why a step is refused when its result would not be finite.
+    fn not_finite(t: f64, h: f64) -> String {
+        format!(
+            "a step of {h} from t = {t} gives non-finite values (inputs or parameters far outside any physical range); nothing changed"
+        )
+    }
+
+    /// The plain linear step (no profile, no nonlinearity): a mat-vec, the
+    /// three sampled signals and the metrics; the other outputs are computed
+    /// when asked for. Computed into locals: a refused step changes nothing.
+    fn step_linear(&mut self, t: f64, h: f64, hc: f64, log: &Logger) -> Result<(), String> {
+        let limit = self.sim.linear_limit();
+        let (disc, fresh) = self.sim.linear_solver().discretization_for(hc).map_err(|e| e.to_string())?;
+        if fresh {
+            log.log_with(fmi2Status::fmi2OK, || format!("new step size h = {h}: discretization computed (one expm)"));
         }
+        let ramp = self.du != Input::zeros();
+        let x = if ramp { disc.step_ramp(&self.x, &self.u, &self.du) } else { disc.step(&self.x, &self.u) };
         // A long rest decays into subnormal numbers, which are physically 0
         // and would make every later step ~50× slower.
         let x = x.map(flush_subnormal);
         // The inputs follow their ramp until the master sets them again.
+        let u = if ramp { self.u + self.du * h } else { self.u };
+        // Within the limit (NaN is not) every output is finite.
+        let within = |v: &f64| v.abs() <= limit;
+        if !(x.iter().all(within) && u.iter().all(within) && self.du.iter().all(within)) {
+            return Err(Self::not_finite(t, h));
+        }
+        let ss = self.sim.model(Mode::LINEAR);
+        let signal = |i| if ramp { ss.output_at(i, &x, &u, &self.du) } else { ss.output_held(i, &x, &u) };
+        let sample = Sample {
+            a_body: signal(out::A_A),
+            travel: signal(out::SUSPENSION_TRAVEL),
+            tire_force: signal(out::TIRE_FORCE),
+        };
+        if !self.metrics.add_step(&self.wk, h, hc, sample) {
+            return Err(Self::not_finite(t, h));
+        }
+        self.x = x;
+        self.u = u;
+        self.t = t + h;
+        self.y_valid = false;
+        Ok(())
+    }
+
+    /// Road profile or contact nonlinearities: the piecewise-exact step.
+    fn step_piecewise(&mut self, t: f64, h: f64, hc: f64, log: &Logger) -> Result<(), String> {
+        let (mut x, mut mode) = (self.x, self.mode);
+        let report = self.sim.step(&mut x, &mut mode, &self.u, &self.du, t, h).map_err(|e| e.to_string())?;
+        if report.switches > 0 {
+            log.log_with(fmi2Status::fmi2OK, || {
+                format!("t = {t}: {} contact switch(es) in this step", report.switches)
+            });
+        }
+        let x = x.map(flush_subnormal);
         let u = self.u + self.du * h;
         let mut next = self.clone_for_check(x, mode, u, t + h);
         let sample = next.sample();
         let y = *next.outputs();
         let finite = y.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
-        if !(finite && self.metrics.add(&self.wk, h, t, sample)) {
-            return Err(format!(
-                "a step of {h} from t = {t} gives non-finite values (inputs or parameters far outside any physical range); nothing changed"
-            ));
+        if !(finite && self.metrics.add_step(&self.wk, h, hc, sample)) {
+            return Err(Self::not_finite(t, h));
         }
         self.x = x;
         self.mode = mode;
@@ -695,6 +759,14 @@ impl Model for QuarterCar {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_role_table_is_indexed_by_discriminant() {
+        for (i, var) in RealVar::ALL.iter().enumerate() {
+            assert_eq!(*var as usize, i, "{}", var.name());
+            assert_eq!(role(*var), role_of(*var));
+        }
+    }
 
     #[test]
     fn xml_states_are_in_physics_order() {

@@ -17,8 +17,9 @@ fn refused(from: &str, to: &str) -> String {
 fn the_real_xml_is_accepted_and_generates_the_table() {
     let code = build_script::check_and_generate(XML).expect("the shipped XML must pass");
     assert!(code.contains("pub const GUID: &str = \"{61588c91-2c8a-4da9-9de2-5a5e86ebe334}\";"));
-    assert!(code.contains("1 => Some(Self::m_A)"));
-    assert!(code.contains("28 => Some(Self::tireForce)"));
+    // The value-reference table: vr 0 is none, 1 m_A, 2 m_R …
+    assert!(code.contains("= [None, Some(RealVar::m_A), Some(RealVar::m_R), Some(RealVar::c_A)"));
+    assert!(code.contains("Some(RealVar::tireForce), Some(RealVar::y_road), Some(RealVar::der_y_A)"), "vr 28, 29, 30");
 }
 
 #[test]

@@ -455,14 +455,35 @@ fn rust_enum(out: &mut String, enum_name: &str, ty: &str, rust_ty: &str, vars: &
         s + "        }"
     };
     let _ = writeln!(out, "    /// The variable with this value reference, if it is of type {ty}.");
-    let _ = writeln!(out, "    #[allow(clippy::match_single_binding)]");
-    let _ = writeln!(out, "    #[inline]");
-    let _ = writeln!(out, "    pub const fn from_vr(vr: u32) -> Option<Self> {{");
-    let _ = writeln!(out, "        match vr {{");
-    for v in vars {
-        let _ = writeln!(out, "            {} => Some(Self::{}),", v.vr, ident(&v.name));
+    let max_vr = vars.iter().map(|v| v.vr).max();
+    match max_vr {
+        // Dense enough: one bounds-checked load (this runs for every value
+        // of every fmi2Get/Set call).
+        Some(max) if max < 4096 => {
+            let mut table = vec!["None".to_string(); max as usize + 1];
+            for v in vars {
+                table[v.vr as usize] = format!("Some({enum_name}::{})", ident(&v.name));
+            }
+            let _ = writeln!(out, "    #[inline]");
+            let _ = writeln!(out, "    pub const fn from_vr(vr: u32) -> Option<Self> {{");
+            let _ =
+                writeln!(out, "        const BY_VR: [Option<{enum_name}>; {}] = [{}];", table.len(), table.join(", "));
+            let _ = writeln!(
+                out,
+                "        if (vr as usize) < BY_VR.len() {{ BY_VR[vr as usize] }} else {{ None }}\n    }}"
+            );
+        }
+        _ => {
+            let _ = writeln!(out, "    #[allow(clippy::match_single_binding)]");
+            let _ = writeln!(out, "    #[inline]");
+            let _ = writeln!(out, "    pub const fn from_vr(vr: u32) -> Option<Self> {{");
+            let _ = writeln!(out, "        match vr {{");
+            for v in vars {
+                let _ = writeln!(out, "            {} => Some(Self::{}),", v.vr, ident(&v.name));
+            }
+            let _ = writeln!(out, "            _ => None,\n        }}\n    }}");
+        }
     }
-    let _ = writeln!(out, "            _ => None,\n        }}\n    }}");
     let _ = writeln!(
         out,
         "    /// Its value reference.\n    pub const fn vr(self) -> u32 {{\n        {}\n    }}",

@@ -20,6 +20,8 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, SQRT_2};
 
 const NW: usize = 8;
+/// Second-order sections of Wk.
+const NS: usize = 4;
 
 /// One section b(s)/a(s) = (b2 s² + b1 s + b0) / (s² + a1 s + a0).
 struct Biquad {
@@ -39,15 +41,35 @@ fn wk_sections() -> [Biquad; 4] {
     ]
 }
 
-/// The Wk filter as one state-space system (A, B, C); its feed-through is 0.
+/// One section of the parallel form: z'' = −a0·z − a1·z' + input,
+/// output β·z + α·z'.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Section {
+    /// Denominator s² + a1·s + a0.
+    pub a1: f64,
+    /// Denominator s² + a1·s + a0.
+    pub a0: f64,
+    /// Numerator α·s + β.
+    pub alpha: f64,
+    /// Numerator α·s + β.
+    pub beta: f64,
+}
+
+/// The Wk filter. (A, B, C) is the cascade of the four sections (the
+/// definition, for |Wk| and as a reference); `sections` is the same
+/// transfer function split into partial fractions, four independent
+/// 2-state sections, which the metrics step: 4 blocks of 2×2 instead of a
+/// dense 8×8 per step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WkFilter {
-    /// System matrix.
+    /// System matrix of the cascade.
     pub a: SMatrix<f64, NW, NW>,
-    /// Input vector.
+    /// Input vector of the cascade.
     pub b: SVector<f64, NW>,
-    /// Output row.
+    /// Output row of the cascade; its feed-through is 0.
     pub c: RowSVector<f64, NW>,
+    /// The parallel form.
+    pub sections: [Section; NS],
 }
 
 impl WkFilter {
@@ -78,7 +100,7 @@ impl WkFilter {
             out_d *= b2;
         }
         debug_assert_eq!(out_d, 0.0);
-        Self { a, b, c: out_row }
+        Self { a, b, c: out_row, sections: parallel_form(&wk_sections()) }
     }
 
     /// |Wk(j2πf)| of this realization.
@@ -92,35 +114,91 @@ impl WkFilter {
     }
 }
 
+/// Partial fractions of Π N_k/D_k over the distinct complex pole pairs p_k:
+/// the residue r_k = Π_j N_j(p_k) / ((p_k − p̄_k) Π_{j≠k} D_j(p_k)), and
+/// r/(s − p) + r̄/(s − p̄) = (2 Re r · s − 2 Re(r p̄)) / D_k(s). Wk is
+/// strictly proper (numerator degree 5, denominator 8), so there is no
+/// direct term.
+fn parallel_form(sections: &[Biquad; NS]) -> [Section; NS] {
+    let num = |q: &Biquad, s: Complex<f64>| (s * q.b[0] + q.b[1]) * s + q.b[2];
+    let den = |q: &Biquad, s: Complex<f64>| (s + q.a[0]) * s + q.a[1];
+    std::array::from_fn(|k| {
+        let [a1, a0] = sections[k].a;
+        // Every section of Wk is underdamped (Q > 1/2): a complex pair.
+        let p = Complex::new(-0.5 * a1, 0.5 * (4.0 * a0 - a1 * a1).sqrt());
+        let mut r = sections.iter().fold(Complex::new(1.0, 0.0), |acc, q| acc * num(q, p));
+        r /= p - p.conj();
+        for (j, q) in sections.iter().enumerate() {
+            if j != k {
+                r /= den(q, p);
+            }
+        }
+        Section { a1, a0, alpha: 2.0 * r.re, beta: -2.0 * (r * p.conj()).re }
+    })
+}
+
 impl Default for WkFilter {
     fn default() -> Self {
         Self::new()
     }
 }
 
-/// The Wk filter discretized exactly for a first-order-hold input over h.
+/// The parallel Wk sections discretized exactly for a first-order-hold
+/// input over h: per section Φ (row-major 2×2) and the responses to the
+/// input value (g0) and to its slope (g1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct WkStep {
     h: f64,
-    phi: SMatrix<f64, NW, NW>,
-    g0: SVector<f64, NW>,
-    g1: SVector<f64, NW>,
+    phi: [[f64; 4]; NS],
+    g0: [[f64; 2]; NS],
+    g1: [[f64; 2]; NS],
 }
 
 impl WkStep {
+    // Only when the step size changes: kept out of the per-step code.
+    #[cold]
+    #[inline(never)]
     fn new(f: &WkFilter, h: f64) -> Self {
-        let mut m = SMatrix::<f64, 10, 10>::zeros();
-        m.fixed_view_mut::<NW, NW>(0, 0).copy_from(&(f.a * h));
-        m.fixed_view_mut::<NW, 1>(0, NW).copy_from(&(f.b * h));
-        m[(NW, NW + 1)] = h;
-        let e = m.exp();
-        Self {
-            h,
-            phi: e.fixed_view::<NW, NW>(0, 0).into_owned(),
-            g0: e.fixed_view::<NW, 1>(0, NW).into_owned(),
+        let mut step = Self { h, phi: [[0.0; 4]; NS], g0: [[0.0; 2]; NS], g1: [[0.0; 2]; NS] };
+        for (k, sec) in f.sections.iter().enumerate() {
+            // exp of [[A h, b h, 0], [0, 0, h], [0, 0, 0]] with A = [[0, 1], [−a0, −a1]], b = [0, 1].
+            let mut m = SMatrix::<f64, 4, 4>::zeros();
+            m[(0, 1)] = h;
+            m[(1, 0)] = -sec.a0 * h;
+            m[(1, 1)] = -sec.a1 * h;
+            m[(1, 2)] = h;
+            m[(2, 3)] = h;
+            let e = m.exp();
+            step.phi[k] = [e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]];
+            step.g0[k] = [e[(0, 2)], e[(1, 2)]];
             // Input u0 + s·t: the last column is the response to a unit slope s.
-            g1: e.fixed_view::<NW, 1>(0, NW + 1).into_owned(),
+            step.g1[k] = [e[(0, 3)], e[(1, 3)]];
         }
+        step
+    }
+
+    /// The section states after the step, for input a0 at its start
+    /// changing with `slope`.
+    #[inline]
+    fn advance(&self, w: &[f64; NW], a0: f64, slope: f64) -> [f64; NW] {
+        let mut out = [0.0; NW];
+        for k in 0..NS {
+            let (z, dz) = (w[2 * k], w[2 * k + 1]);
+            let (p, g0, g1) = (&self.phi[k], &self.g0[k], &self.g1[k]);
+            out[2 * k] = (p[0] * z + p[1] * dz) + (g0[0] * a0 + g1[0] * slope);
+            out[2 * k + 1] = (p[2] * z + p[3] * dz) + (g0[1] * a0 + g1[1] * slope);
+        }
+        out
+    }
+}
+
+impl WkFilter {
+    /// The weighted output of the parallel sections' states.
+    #[inline]
+    pub fn output(&self, w: &[f64; NW]) -> f64 {
+        let s = &self.sections;
+        (s[0].beta * w[0] + s[0].alpha * w[1] + s[1].beta * w[2] + s[1].alpha * w[3])
+            + (s[2].beta * w[4] + s[2].alpha * w[5] + s[3].beta * w[6] + s[3].alpha * w[7])
     }
 }
 
@@ -148,8 +226,9 @@ pub struct RideMetrics {
     pub time: f64,
     /// ∫ a_A², ∫ a_w², ∫ travel², ∫ F_dyn² so far.
     pub integrals: [f64; 4],
-    /// Wk filter state.
-    pub filter: [f64; NW],
+    /// Wk filter state: [z, z'] of each parallel section (renamed from the
+    /// cascade's `filter`, so a state saved by an older build is refused).
+    pub wk_sections: [f64; NW],
     /// The last sample (start of the next interval).
     pub last: Sample,
     /// The weighted acceleration at the last sample.
@@ -183,37 +262,45 @@ impl RideMetrics {
     pub fn add(&mut self, filter: &WkFilter, h: f64, t: f64, next: Sample) -> bool {
         // Same rule as the model's cache: the filter is discretized for the
         // canonical step, which depends only on (h, t).
-        let hc = crate::physics::solver::canonical_step(h, t);
-        let step = match self.step {
-            Some(s) if s.h.to_bits() == hc.to_bits() => s,
-            _ => {
-                let s = WkStep::new(filter, hc);
-                self.step = Some(s);
-                s
-            }
-        };
-        let w0 = SVector::<f64, NW>::from(self.filter);
-        let aw0 = self.a_w_last;
-        let slope = (next.a_body - self.last.a_body) / h;
+        self.add_step(filter, h, crate::physics::solver::canonical_step(h, t), next)
+    }
+
+    /// [`Self::add`] with the canonical step `hc` of (h, t) already known.
+    pub fn add_step(&mut self, filter: &WkFilter, h: f64, hc: f64, next: Sample) -> bool {
+        if self.step.as_ref().is_none_or(|s| s.h.to_bits() != hc.to_bits()) {
+            self.step = Some(WkStep::new(filter, hc));
+        }
+        let Some(step) = &self.step else { return false };
+        let (a0, aw0) = (self.last.a_body, self.a_w_last);
+        let slope = (next.a_body - a0) / h;
         // Subnormal filter states (a long rest) would make every step ~50× slower.
-        let w1 = (step.phi * w0 + step.g0 * self.last.a_body + step.g1 * slope).map(flush_subnormal);
-        let aw1 = (filter.c * w1)[0];
+        let w1 = step.advance(&self.wk_sections, a0, slope).map(flush_subnormal);
+        let aw1 = filter.output(&w1);
         let trap = |a: f64, b: f64| 0.5 * h * (a * a + b * b);
         let integrals = [
-            self.integrals[0] + trap(self.last.a_body, next.a_body),
+            self.integrals[0] + trap(a0, next.a_body),
             self.integrals[1] + trap(aw0, aw1),
             self.integrals[2] + trap(self.last.travel, next.travel),
             self.integrals[3] + trap(self.last.tire_force, next.tire_force),
         ];
-        if !(integrals.iter().chain(w1.iter()).all(|v| v.is_finite()) && aw1.is_finite()) {
+        // One sum is finite only if every term is (an overflowing sum of
+        // finite terms also refuses: such values are far outside any use).
+        if !(integrals.iter().sum::<f64>() + w1.iter().sum::<f64>() + aw1).is_finite() {
             return false;
         }
         self.integrals = integrals;
-        self.filter = w1.into();
+        self.wk_sections = w1;
         self.a_w_last = aw1;
         self.time += h;
         self.last = next;
         true
+    }
+
+    /// The RMS of metric `i` (0 a_A, 1 a_w, 2 travel, 3 F_dyn) so far; 0
+    /// before any time has passed.
+    #[inline]
+    pub fn rms(&self, i: usize) -> f64 {
+        if self.time > 0.0 { (self.integrals[i] / self.time).sqrt() } else { 0.0 }
     }
 
     /// d/dT and d²/dT² of metric `i`'s RMS (0 ∫a_A², 1 ∫a_w², 2 ∫travel²,
@@ -241,16 +328,20 @@ impl RideMetrics {
         [fp / (2.0 * rms), fpp / (2.0 * rms) - fp * fp / (4.0 * rms * rms * rms)]
     }
 
-    /// The rate of the weighted acceleration at the last sample:
-    /// d/dt (c·w) = c·(A w + b·a_A).
+    /// The rate of the weighted acceleration at the last sample: per
+    /// section d/dt (β z + α z') = β z' + α (a_A − a0 z − a1 z').
     pub fn weighted_rate(&self, filter: &WkFilter) -> f64 {
-        let w = SVector::<f64, NW>::from(self.filter);
-        (filter.c * (filter.a * w + filter.b * self.last.a_body))[0]
+        let w = &self.wk_sections;
+        let a = self.last.a_body;
+        filter.sections.iter().enumerate().fold(0.0, |rate, (k, s)| {
+            let (z, dz) = (w[2 * k], w[2 * k + 1]);
+            rate + s.beta * dz + s.alpha * (a - s.a0 * z - s.a1 * dz)
+        })
     }
 
     /// The metrics so far (zero before any time has passed).
     pub fn values(&self, static_load: f64) -> RideValues {
-        let rms = |i: usize| if self.time > 0.0 { (self.integrals[i] / self.time).sqrt() } else { 0.0 };
+        let rms = |i: usize| self.rms(i);
         RideValues {
             rms_body_acceleration: rms(0),
             a_w: rms(1),
@@ -283,6 +374,64 @@ mod tests {
             let g = f.gain(freq);
             assert!((g / w - 1.0).abs() < 2e-3, "{freq} Hz: {g} vs {w}");
         }
+    }
+
+    /// The cascade's complex response C (jω − A)⁻¹ B.
+    fn cascade_response(f: &WkFilter, w: f64) -> Complex<f64> {
+        let jw = Complex::new(0.0, w);
+        let m = SMatrix::<Complex<f64>, NW, NW>::from_fn(|r, c| {
+            (if r == c { jw } else { Complex::new(0.0, 0.0) }) - Complex::new(f.a[(r, c)], 0.0)
+        });
+        let x = m.lu().solve(&f.b.map(|v| Complex::new(v, 0.0))).unwrap();
+        (f.c.map(|v| Complex::new(v, 0.0)) * x)[(0, 0)]
+    }
+
+    #[test]
+    fn parallel_sections_are_the_cascade_transfer_function() {
+        let f = WkFilter::new();
+        for k in 0..=60 {
+            let w = 2.0 * PI * 10f64.powf(-2.0 + 5.0 * k as f64 / 60.0); // 0.01 Hz … 1 kHz
+            let jw = Complex::new(0.0, w);
+            let parallel: Complex<f64> =
+                f.sections.iter().map(|s| (jw * s.alpha + s.beta) / ((jw + s.a1) * jw + s.a0)).sum();
+            let cascade = cascade_response(&f, w);
+            assert!((parallel - cascade).norm() <= 1e-12 * cascade.norm(), "{w} rad/s: {parallel} vs {cascade}");
+        }
+    }
+
+    #[test]
+    fn parallel_stepping_matches_the_cascade_stepped_exactly() {
+        // The same FOH input through the dense 8×8 cascade discretization
+        // (one 10×10 exponential) and through the metrics' parallel sections.
+        let f = WkFilter::new();
+        let h = 1e-3;
+        let mut m = SMatrix::<f64, 10, 10>::zeros();
+        m.fixed_view_mut::<NW, NW>(0, 0).copy_from(&(f.a * h));
+        m.fixed_view_mut::<NW, 1>(0, NW).copy_from(&(f.b * h));
+        m[(NW, NW + 1)] = h;
+        let e = m.exp();
+        let (phi, g0, g1) = (
+            e.fixed_view::<NW, NW>(0, 0).into_owned(),
+            e.fixed_view::<NW, 1>(0, NW).into_owned(),
+            e.fixed_view::<NW, 1>(0, NW + 1).into_owned(),
+        );
+        let signal = |t: f64| 2.0 * (2.0 * PI * 1.3 * t).sin() + 0.7 * (2.0 * PI * 9.0 * t * (1.0 + t)).cos() - 0.3;
+        let sample = |t: f64| Sample { a_body: signal(t), travel: 0.0, tire_force: 0.0 };
+        let mut metrics = RideMetrics::start(sample(0.0));
+        let mut x = SVector::<f64, NW>::zeros();
+        let (mut worst, mut peak) = (0.0_f64, 0.0_f64);
+        for k in 1..=5000 {
+            let (t0, t1) = ((k - 1) as f64 * h, k as f64 * h);
+            x = phi * x + g0 * signal(t0) + g1 * ((signal(t1) - signal(t0)) / h);
+            assert!(metrics.add(&f, h, t0, sample(t1)));
+            let cascade = (f.c * x)[0];
+            worst = worst.max((metrics.a_w_last - cascade).abs());
+            peak = peak.max(cascade.abs());
+        }
+        assert!(peak > 0.5, "the test signal passes the filter: peak {peak}");
+        eprintln!("parallel vs cascade: worst {worst:e}, peak {peak}");
+        // Both are exact discretizations; they differ by rounding (measured 6e-13 of the peak).
+        assert!(worst <= 1e-11 * peak, "parallel vs cascade: {worst:e} (peak {peak})");
     }
 
     #[test]

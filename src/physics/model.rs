@@ -226,7 +226,46 @@ impl StateSpace {
 
     /// y = C x + D u + F u̇ (+ the mode's constant term).
     pub fn output(&self, x: &State, u: &Input, du: &Input) -> Output {
-        self.c * x + self.d * u + self.f * du + self.gy
+        if *du == Input::zeros() {
+            Output::from_fn(|i, _| self.output_held(i, x, u))
+        } else {
+            Output::from_fn(|i, _| self.output_at(i, x, u, du))
+        }
+    }
+
+    /// Output i with u̇ = 0: [`Self::output_at`] without the F u̇ terms (which
+    /// are then ±0 and change no value).
+    #[inline]
+    pub fn output_held(&self, i: usize, x: &State, u: &Input) -> f64 {
+        let (c, d) = (&self.c, &self.d);
+        let cx = c[(i, 0)] * x[0] + c[(i, 1)] * x[1] + c[(i, 2)] * x[2] + c[(i, 3)] * x[3];
+        cx + (d[(i, 0)] * u[0] + d[(i, 1)] * u[1]) + self.gy[i]
+    }
+
+    /// Output i alone, summed exactly as [`Self::output`] sums it (the
+    /// signals sampled every step cost 3 rows, not 9).
+    #[inline]
+    pub fn output_at(&self, i: usize, x: &State, u: &Input, du: &Input) -> f64 {
+        let c = &self.c;
+        let (d, f) = (&self.d, &self.f);
+        let cx = c[(i, 0)] * x[0] + c[(i, 1)] * x[1] + c[(i, 2)] * x[2] + c[(i, 3)] * x[3];
+        cx + (d[(i, 0)] * u[0] + d[(i, 1)] * u[1]) + (f[(i, 0)] * du[0] + f[(i, 1)] * du[1]) + self.gy[i]
+    }
+
+    /// A bound on every |x_i|, |u_j| and |u̇_j| under which no output (nor
+    /// any partial sum of one) can overflow: 0 when even the constant term
+    /// is out of range.
+    pub fn finite_output_limit(&self) -> f64 {
+        let rows = (0..NY).map(|i| {
+            (0..NX).map(|j| self.c[(i, j)].abs()).sum::<f64>()
+                + (0..NU).map(|j| self.d[(i, j)].abs() + self.f[(i, j)].abs()).sum::<f64>()
+        });
+        // A NaN anywhere must win (f64::max would drop it).
+        let worst = |m: f64, v: f64| if v > m || v.is_nan() { v } else { m };
+        let gain = rows.fold(1.0, worst);
+        let constant = self.gy.iter().map(|g| g.abs()).fold(0.0, worst);
+        let limit = f64::MAX / 4.0 / gain;
+        if limit.is_finite() && constant <= f64::MAX / 4.0 { limit } else { 0.0 }
     }
 
     /// dy/dt = C ẋ + D u̇ + F ü, given u and its first two time derivatives.

@@ -41,6 +41,8 @@ pub struct Simulator {
     params: Parameters,
     road: Road,
     modes: Vec<ModeData>,
+    /// The linear mode's [`StateSpace::finite_output_limit`].
+    linear_limit: f64,
 }
 
 /// What happened in a step.
@@ -55,7 +57,7 @@ pub struct StepReport {
 impl Simulator {
     /// A simulator for these parameters and this road.
     pub fn new(params: &Parameters, road: Road) -> Self {
-        let mut s = Self { params: *params, road, modes: Vec::with_capacity(Mode::COUNT) };
+        let mut s = Self { params: *params, road, modes: Vec::with_capacity(Mode::COUNT), linear_limit: 0.0 };
         s.rebuild();
         s
     }
@@ -84,6 +86,7 @@ impl Simulator {
                 ModeData { solver: Solver::for_model(ss), phasors }
             })
             .collect();
+        self.linear_limit = self.model(Mode::LINEAR).finite_output_limit();
     }
 
     /// New parameters: rebuild every mode.
@@ -116,6 +119,12 @@ impl Simulator {
     /// The linear model's solver (for the exact linear fast path and its cache).
     pub fn linear_solver(&mut self) -> &mut Solver {
         &mut self.modes[Mode::LINEAR.index()].solver
+    }
+
+    /// States and inputs of the linear model up to this magnitude give
+    /// finite outputs (see [`StateSpace::finite_output_limit`]).
+    pub fn linear_limit(&self) -> f64 {
+        self.linear_limit
     }
 
     /// Whether the plain linear step applies (no profile, no nonlinearity).

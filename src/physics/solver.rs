@@ -26,14 +26,22 @@ const NA: usize = 3 * NX;
 /// bit-identically in any instance. The model time differs from the clock by
 /// the clock's own rounding.
 pub fn canonical_step(h: f64, t: f64) -> f64 {
+    const EXPONENT: u64 = 0xFFF0_0000_0000_0000;
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
     let scale = 4.0 * f64::EPSILON * t.abs().max(h);
     if !(scale >= f64::MIN_POSITIVE && scale.is_finite()) {
         return h;
     }
-    // The power of two at or below scale: its exponent bits, no mantissa
-    // (on the hot path: no log2/powi).
-    let q = f64::from_bits(scale.to_bits() & 0xFFF0_0000_0000_0000);
-    let hc = (h / q).round() * q;
+    // On the hot path, so no log2/powi, division or libm round: q is the
+    // power of two at or below scale (its exponent bits), 1/q is exact from
+    // the bits too, and y = h/q < 2^51 is rounded by adding and removing 2^52.
+    let q = f64::from_bits(scale.to_bits() & EXPONENT);
+    let y = h * f64::from_bits((2046_u64 << 52) - q.to_bits());
+    let r = (y + TWO_52) - TWO_52;
+    // That rounds ties to even; f64::round, the rule the grid was defined
+    // with, rounds them away from zero.
+    let r = if y - r == 0.5 { r + 1.0 } else { r };
+    let hc = r * q;
     if hc > 0.0 { hc } else { h }
 }
 
@@ -113,7 +121,13 @@ impl Discretization {
     /// x(t+h) for inputs held at `u`.
     #[inline]
     pub fn step(&self, x: &State, u: &Input) -> State {
-        x + (self.phi_minus_i * x + self.gamma * u)
+        // Written out: nalgebra's generic product is not inlined here, and
+        // this runs on every step.
+        let (p, g) = (&self.phi_minus_i, &self.gamma);
+        State::from_fn(|i, _| {
+            let px = p[(i, 0)] * x[0] + p[(i, 1)] * x[1] + p[(i, 2)] * x[2] + p[(i, 3)] * x[3];
+            x[i] + (px + (g[(i, 0)] * u[0] + g[(i, 1)] * u[1]))
+        })
     }
 
     /// x(t+h) for inputs u + u̇·s over the step, with the mode's constant term.
@@ -169,7 +183,11 @@ impl Solver {
         if !(h.is_finite() && h > 0.0) {
             return Err(SolverError::BadStepSize(h));
         }
-        let h = canonical_step(h, t);
+        self.discretization_for(canonical_step(h, t))
+    }
+
+    /// The discretization for a step size that is already canonical.
+    pub fn discretization_for(&mut self, h: f64) -> Result<(&Discretization, bool), SolverError> {
         let hit = self.cache.iter().position(|d| d.is_some_and(|d| d.h.to_bits() == h.to_bits()));
         let (slot, fresh) = match hit {
             Some(i) => (i, false),
@@ -291,6 +309,31 @@ mod tests {
         assert!(s.discretization(1e-3, 0.0).unwrap().1, "new parameters drop the cache");
         assert_eq!(s.discretization(0.0, 0.0).unwrap_err(), SolverError::BadStepSize(0.0));
         assert!(matches!(s.discretization(f64::NAN, 0.0), Err(SolverError::BadStepSize(_))));
+    }
+
+    #[test]
+    fn canonical_step_is_h_over_q_rounded() {
+        // Against the definition, computed the slow way, over step sizes and
+        // clock times including exact ties and jittered differences.
+        let definition = |h: f64, t: f64| {
+            let scale = 4.0 * f64::EPSILON * t.abs().max(h);
+            let q = 2f64.powi(scale.log2().floor() as i32);
+            let hc = (h / q).round() * q;
+            if hc > 0.0 { hc } else { h }
+        };
+        let mut cases = 0;
+        for t in [0.0_f64, 1e-9, 0.3, 1.0, 100.0, 12345.678, -7.0, 1e9] {
+            for h in [1e-3, 1.000001e-3, 2.5e-4, 0.1, 1.0, 1e-12, 3e-15] {
+                let jittered = (t + h) - t;
+                for hh in [h, jittered, h + 0.5 * 4.0 * f64::EPSILON * t.abs().max(h)] {
+                    if hh > 0.0 {
+                        assert_eq!(canonical_step(hh, t).to_bits(), definition(hh, t).to_bits(), "h = {hh:e}, t = {t}");
+                        cases += 1;
+                    }
+                }
+            }
+        }
+        assert!(cases > 150);
     }
 
     #[test]
