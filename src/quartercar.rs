@@ -5,7 +5,7 @@ use crate::fmi::{Logger, Model, Phase, no_variable, types::fmi2Status};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar};
 use crate::physics::metrics::{RideMetrics, Sample, WkFilter, flush_subnormal};
 use crate::physics::model::{NX, inp, out, st};
-use crate::physics::solver::canonical_step;
+use crate::physics::solver::CanonicalStep;
 use crate::physics::{Input, Mode, Output, Param, Parameters, Road, RoadParams, RoadType, Simulator, State};
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +35,8 @@ pub struct QuarterCar {
     metrics: RideMetrics,
     /// Time the metrics started (initialization).
     metrics_start: f64,
+    /// The step size rounding of the last step (derived, not state).
+    rounding: CanonicalStep,
 }
 
 /// The outputs of a candidate state, computed without touching the model.
@@ -291,8 +293,31 @@ impl QuarterCar {
             Metric::RmsBodyAcceleration => self.metrics.rms(0),
             Metric::Aw => self.metrics.rms(1),
             Metric::RmsTravel => self.metrics.rms(2),
-            Metric::RmsTireLoad => self.metrics.values(self.params.static_tire_load()).rms_tire_load_ratio,
+            Metric::RmsTireLoad => {
+                let load = self.params.static_tire_load();
+                if load > 0.0 { self.metrics.rms(3) / load } else { 0.0 }
+            }
         }
+    }
+
+    /// Every rule, with the message for a refusal.
+    #[inline(never)]
+    fn check_real_fully(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
+        let var = real(vr)?;
+        phase.may_set(var.causality(), var.variability()).map_err(|why| format!("{} {why}", var.name()))?;
+        match role(var) {
+            Role::Parameter(p) => p.check(value).map_err(|e| e.to_string())?,
+            _ if !value.is_finite() => return Err(format!("{} = {value} refused: must be finite", var.name())),
+            _ => {}
+        }
+        let (lo, hi) = var.range();
+        if value < lo || value > hi {
+            return Err(format!(
+                "{} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml",
+                var.name()
+            ));
+        }
+        Ok(())
     }
 
     fn params_changed(&mut self) {
@@ -332,6 +357,7 @@ impl Model for QuarterCar {
             wk: WkFilter::new(),
             metrics: RideMetrics::default(),
             metrics_start: 0.0,
+            rounding: CanonicalStep::default(),
         }
     }
 
@@ -385,7 +411,12 @@ impl Model for QuarterCar {
 
     #[inline]
     fn get_real(&mut self, vr: u32) -> Option<f64> {
-        Some(match role(RealVar::from_vr(vr)?) {
+        let role = role(RealVar::from_vr(vr)?);
+        // The outputs first: read after every step.
+        if let Role::Output(i) = role {
+            return Some(self.outputs()[i]);
+        }
+        Some(match role {
             Role::Parameter(p) => self.params.get(p),
             Role::Road(r) => r.get(&self.road),
             Role::Input(i) => self.u[i],
@@ -396,26 +427,29 @@ impl Model for QuarterCar {
         })
     }
 
+    #[inline]
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
-        let var = real(vr)?;
-        phase.may_set(var.causality(), var.variability()).map_err(|why| format!("{} {why}", var.name()))?;
-        match role(var) {
-            Role::Parameter(p) => p.check(value).map_err(|e| e.to_string())?,
-            _ if !value.is_finite() => return Err(format!("{} = {value} refused: must be finite", var.name())),
-            _ => {}
+        // Inputs, set before every step: settable in every phase, so only
+        // the value is checked here; refusals take the full path below.
+        if let Some(var) = RealVar::from_vr(vr)
+            && let Role::Input(_) = role(var)
+        {
+            let (lo, hi) = var.range();
+            if value.is_finite() && value >= lo && value <= hi {
+                return Ok(());
+            }
         }
-        let (lo, hi) = var.range();
-        if value < lo || value > hi {
-            return Err(format!(
-                "{} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml",
-                var.name()
-            ));
-        }
-        Ok(())
+        self.check_real_fully(vr, value, phase)
     }
 
     fn set_real(&mut self, vr: u32, value: f64) {
         let Some(var) = RealVar::from_vr(vr) else { return };
+        // The inputs first: set before every step.
+        if let Role::Input(i) = role(var) {
+            self.u[i] = value;
+            self.y_valid = false;
+            return;
+        }
         match role(var) {
             Role::Parameter(p) => {
                 // Same value: keep the cached discretizations.
@@ -677,7 +711,7 @@ impl Model for QuarterCar {
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &Logger) -> Result<(), String> {
-        let hc = canonical_step(h, t);
+        let hc = self.rounding.of(h, t);
         if self.sim.is_linear() { self.step_linear(t, h, hc, log) } else { self.step_piecewise(t, h, hc, log) }
     }
 }

@@ -149,6 +149,8 @@ impl Default for WkFilter {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct WkStep {
     h: f64,
+    /// 1/h: the input's slope over the step the sections are discretized for.
+    inv_h: f64,
     phi: [[f64; 4]; NS],
     g0: [[f64; 2]; NS],
     g1: [[f64; 2]; NS],
@@ -159,7 +161,7 @@ impl WkStep {
     #[cold]
     #[inline(never)]
     fn new(f: &WkFilter, h: f64) -> Self {
-        let mut step = Self { h, phi: [[0.0; 4]; NS], g0: [[0.0; 2]; NS], g1: [[0.0; 2]; NS] };
+        let mut step = Self { h, inv_h: 1.0 / h, phi: [[0.0; 4]; NS], g0: [[0.0; 2]; NS], g1: [[0.0; 2]; NS] };
         for (k, sec) in f.sections.iter().enumerate() {
             // exp of [[A h, b h, 0], [0, 0, h], [0, 0, 0]] with A = [[0, 1], [−a0, −a1]], b = [0, 1].
             let mut m = SMatrix::<f64, 4, 4>::zeros();
@@ -272,7 +274,9 @@ impl RideMetrics {
         }
         let Some(step) = &self.step else { return false };
         let (a0, aw0) = (self.last.a_body, self.a_w_last);
-        let slope = (next.a_body - a0) / h;
+        // Over hc, the step the filter is discretized for (h up to clock
+        // rounding), so the input reaches next.a_body at its end.
+        let slope = (next.a_body - a0) * step.inv_h;
         // Subnormal filter states (a long rest) would make every step ~50× slower.
         let w1 = step.advance(&self.wk_sections, a0, slope).map(flush_subnormal);
         let aw1 = filter.output(&w1);
@@ -285,7 +289,12 @@ impl RideMetrics {
         ];
         // One sum is finite only if every term is (an overflowing sum of
         // finite terms also refuses: such values are far outside any use).
-        if !(integrals.iter().sum::<f64>() + w1.iter().sum::<f64>() + aw1).is_finite() {
+        // Summed as a tree: a serial chain of 13 additions would hold up
+        // every step by its latency.
+        let w = &w1;
+        let states = ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]));
+        let sums = (integrals[0] + integrals[1]) + (integrals[2] + integrals[3]);
+        if !((states + sums) + aw1).is_finite() {
             return false;
         }
         self.integrals = integrals;

@@ -45,6 +45,26 @@ pub fn canonical_step(h: f64, t: f64) -> f64 {
     if hc > 0.0 { hc } else { h }
 }
 
+/// [`canonical_step`] remembered for the last h and binade of max(|t|, h),
+/// which is all it depends on: a repeated step size skips the rounding.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CanonicalStep {
+    key: (u64, u64),
+    hc: f64,
+}
+
+impl CanonicalStep {
+    /// `canonical_step(h, t)`.
+    #[inline]
+    pub fn of(&mut self, h: f64, t: f64) -> f64 {
+        let key = (h.to_bits(), t.abs().max(h).to_bits() >> 52);
+        if key != self.key || self.hc == 0.0 {
+            *self = Self { key, hc: canonical_step(h, t) };
+        }
+        self.hc
+    }
+}
+
 /// Why a step could not be taken.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SolverError {
@@ -334,6 +354,18 @@ mod tests {
             }
         }
         assert!(cases > 150);
+    }
+
+    #[test]
+    fn the_remembered_canonical_step_is_the_function() {
+        let mut memo = CanonicalStep::default();
+        let mut t = 0.0_f64;
+        // Across binades of t (0.5, 1, 2, 4 … 128 s), jittered h, a changing h.
+        for k in 0..200_000 {
+            let h = if k % 7 == 0 { 2.5e-4 } else { ((k + 1) as f64 * 1e-3) - (k as f64 * 1e-3) };
+            assert_eq!(memo.of(h, t).to_bits(), canonical_step(h, t).to_bits(), "h = {h:e}, t = {t}");
+            t += h;
+        }
     }
 
     #[test]
