@@ -12,7 +12,7 @@
 
 use libloading::Library;
 use quartercar::fmi::Causality;
-use quartercar::md::{self, RealVar};
+use quartercar::md::{self, IntegerVar, RealVar};
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -61,6 +61,7 @@ struct Api {
     set_real: unsafe extern "C" fn(C, *const u32, usize, *const f64) -> S,
     get_real: unsafe extern "C" fn(C, *const u32, usize, *mut f64) -> S,
     get_boolean: unsafe extern "C" fn(C, *const u32, usize, *mut c_int) -> S,
+    set_integer: unsafe extern "C" fn(C, *const u32, usize, *const c_int) -> S,
     set_real_input_derivatives: unsafe extern "C" fn(C, *const u32, usize, *const c_int, *const f64) -> S,
     do_step: unsafe extern "C" fn(C, f64, f64, c_int) -> S,
     set_time: unsafe extern "C" fn(C, f64) -> S,
@@ -88,6 +89,7 @@ impl Api {
             set_real: sym!("fmi2SetReal"),
             get_real: sym!("fmi2GetReal"),
             get_boolean: sym!("fmi2GetBoolean"),
+            set_integer: sym!("fmi2SetInteger"),
             set_real_input_derivatives: sym!("fmi2SetRealInputDerivatives"),
             do_step: sym!("fmi2DoStep"),
             set_time: sym!("fmi2SetTime"),
@@ -107,6 +109,11 @@ struct Instance<'a> {
 
 impl<'a> Instance<'a> {
     fn new(api: &'a Api, fmu_type: c_int) -> Self {
+        Self::with_road(api, fmu_type, None)
+    }
+
+    /// With a built-in road profile (`roadType`, its default parameters).
+    fn with_road(api: &'a Api, fmu_type: c_int, road_type: Option<c_int>) -> Self {
         let callbacks = Box::new(Callbacks {
             logger: Some(logger),
             allocate_memory: std::ptr::null(),
@@ -121,6 +128,10 @@ impl<'a> Instance<'a> {
         assert!(!c.is_null(), "fmi2Instantiate returned NULL");
         // SAFETY: live instance.
         unsafe {
+            if let Some(road) = road_type {
+                let vr = IntegerVar::roadType.vr();
+                assert_eq!((api.set_integer)(c, &vr, 1, &road), OK);
+            }
             assert_eq!((api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
             assert_eq!((api.enter_initialization_mode)(c), OK);
             assert_eq!((api.exit_initialization_mode)(c), OK);
@@ -332,6 +343,29 @@ fn main() {
             },
         );
         assert_eq!(status, OK, "a call of the step line failed");
+    }
+    {
+        // The built-in road step (roadType 1, as in scripts/bench_fmpy.py):
+        // the piecewise path, which also serves road profiles and contact.
+        let inst = Instance::with_road(api, CO_SIMULATION, Some(1));
+        let mut status = OK;
+        bench.measure(
+            "CS  the step line on the built-in road step (roadType 1), h = t_(k+1) - t_k",
+            "step_line_road",
+            iters,
+            |k| {
+                let u = &inputs[k % TABLE];
+                let (t, t_next) = (k as f64 * h, (k + 1) as f64 * h);
+                // SAFETY: live instance; arrays of the given lengths.
+                unsafe {
+                    status |= (api.set_real)(inst.c, input_vrs.as_ptr(), 2, u.as_ptr());
+                    status |= (api.do_step)(inst.c, t, t_next - t, 1);
+                    status |= (api.get_real)(inst.c, outputs.as_ptr(), outputs.len(), y.as_mut_ptr());
+                }
+                black_box(&y);
+            },
+        );
+        assert_eq!(status, OK, "a call of the road step line failed");
     }
     {
         let inst = Instance::new(api, CO_SIMULATION);

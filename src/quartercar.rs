@@ -712,7 +712,13 @@ impl Model for QuarterCar {
 
     fn do_step(&mut self, t: f64, h: f64, log: &Logger) -> Result<(), String> {
         let hc = self.rounding.of(h, t);
-        if self.sim.is_linear() { self.step_linear(t, h, hc, log) } else { self.step_piecewise(t, h, hc, log) }
+        if self.sim.is_linear() {
+            return self.step_linear(t, h, hc, None, log);
+        }
+        match self.sim.affine_road(t, t + h) {
+            Some(road) if self.mode == Mode::LINEAR => self.step_linear(t, h, hc, Some(road), log),
+            _ => self.step_piecewise(t, h, hc, log),
+        }
     }
 }
 
@@ -724,29 +730,45 @@ impl QuarterCar {
         )
     }
 
-    /// The plain linear step (no profile, no nonlinearity): a mat-vec, the
-    /// three sampled signals and the metrics; the other outputs are computed
-    /// when asked for. Computed into locals: a refused step changes nothing.
-    fn step_linear(&mut self, t: f64, h: f64, hc: f64, log: &Logger) -> Result<(), String> {
+    /// The plain linear step (no nonlinearity; no road, or a road piece
+    /// c0 + c1·t over the whole step): a mat-vec, the three sampled signals
+    /// and the metrics; the other outputs are computed when asked for.
+    /// Computed into locals: a refused step changes nothing.
+    fn step_linear(&mut self, t: f64, h: f64, hc: f64, road: Option<(f64, f64)>, log: &Logger) -> Result<(), String> {
         let limit = self.sim.linear_limit();
         let (disc, fresh) = self.sim.linear_solver().discretization_for(hc).map_err(|e| e.to_string())?;
         if fresh {
             log.log_with(fmi2Status::fmi2OK, || format!("new step size h = {h}: discretization computed (one expm)"));
         }
-        let ramp = self.du != Input::zeros();
-        let x = if ramp { disc.step_ramp(&self.x, &self.u, &self.du) } else { disc.step(&self.x, &self.u) };
+        // The total input over the step: external inputs plus the road piece.
+        let (mut u0, mut du0) = (self.u, self.du);
+        if let Some((c0, c1)) = road {
+            u0[inp::Y_S] += c0 + c1 * t;
+            du0[inp::Y_S] += c1;
+        }
+        let ramp = du0 != Input::zeros();
+        let x = if ramp { disc.step_ramp(&self.x, &u0, &du0) } else { disc.step(&self.x, &u0) };
         // A long rest decays into subnormal numbers, which are physically 0
         // and would make every later step ~50× slower.
         let x = x.map(flush_subnormal);
         // The inputs follow their ramp until the master sets them again.
-        let u = if ramp { self.u + self.du * h } else { self.u };
+        let u = if self.du != Input::zeros() { self.u + self.du * h } else { self.u };
+        // The total input at t + h, where the outputs are read (at a road
+        // breakpoint, the road after it, as everywhere).
+        let (mut ut, mut dut) = (u, self.du);
+        if road.is_some() {
+            let (y, v) = self.sim.road().eval(t + h);
+            ut[inp::Y_S] += y;
+            dut[inp::Y_S] += v;
+        }
         // Within the limit (NaN is not) every output is finite.
         let within = |v: &f64| v.abs() <= limit;
-        if !(x.iter().all(within) && u.iter().all(within) && self.du.iter().all(within)) {
+        if !(x.iter().all(within) && ut.iter().all(within) && dut.iter().all(within)) {
             return Err(Self::not_finite(t, h));
         }
         let ss = self.sim.model(Mode::LINEAR);
-        let signal = |i| if ramp { ss.output_at(i, &x, &u, &self.du) } else { ss.output_held(i, &x, &u) };
+        let held = dut == Input::zeros();
+        let signal = |i| if held { ss.output_held(i, &x, &ut) } else { ss.output_at(i, &x, &ut, &dut) };
         let sample = Sample {
             a_body: signal(out::A_A),
             travel: signal(out::SUSPENSION_TRAVEL),

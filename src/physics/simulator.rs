@@ -127,6 +127,18 @@ impl Simulator {
         self.linear_limit
     }
 
+    /// The road as c0 + c1·t over all of (t0, t1), when nothing else needs
+    /// the piecewise step: no contact nonlinearity, no road breakpoint inside
+    /// and no sinusoid on the piece. The step is then the plain linear one
+    /// with a first-order-hold input.
+    pub fn affine_road(&self, t0: f64, t1: f64) -> Option<(f64, f64)> {
+        if self.params.is_nonlinear() || self.road.next_breakpoint(t0, t1).is_some() {
+            return None;
+        }
+        let piece = self.road.piece(0.5 * (t0 + t1));
+        piece.sines.is_empty().then_some((piece.c0, piece.c1))
+    }
+
     /// Whether the plain linear step applies (no profile, no nonlinearity).
     pub fn is_linear(&self) -> bool {
         self.road.is_none() && !self.params.is_nonlinear()
