@@ -133,6 +133,35 @@ const ROLES: [Role; RealVar::ALL.len()] = {
     table
 };
 
+/// The largest Real value reference.
+const MAX_REAL_VR: usize = {
+    let mut max = 0;
+    let mut i = 0;
+    while i < RealVar::ALL.len() {
+        let vr = RealVar::ALL[i].vr() as usize;
+        if vr > max {
+            max = vr;
+        }
+        i += 1;
+    }
+    max
+};
+
+/// By value reference: the index into the output vector of the nine
+/// instantaneous outputs, [`NO_OUTPUT`] for every other value reference.
+const OUTPUT_SLOT: [u8; MAX_REAL_VR + 1] = {
+    let mut table = [NO_OUTPUT; MAX_REAL_VR + 1];
+    let mut i = 0;
+    while i < RealVar::ALL.len() {
+        if let Role::Output(k) = role_of(RealVar::ALL[i]) {
+            table[RealVar::ALL[i].vr() as usize] = k as u8;
+        }
+        i += 1;
+    }
+    table
+};
+const NO_OUTPUT: u8 = u8::MAX;
+
 #[inline]
 fn role(var: RealVar) -> Role {
     ROLES[var as usize]
@@ -421,6 +450,8 @@ impl Model for QuarterCar {
             Role::Road(r) => r.get(&self.road),
             Role::Input(i) => self.u[i],
             Role::Output(i) => self.outputs()[i],
+            // Without a profile y_road is y_S (+ 0.0, as the sum with the road gives).
+            Role::RoadOutput if self.sim.road().is_none() => self.u[inp::Y_S] + 0.0,
             Role::RoadOutput => self.road_now().0,
             Role::Metric(m) => self.metric(m),
             Role::Derivative(i) => self.sim.derivative(self.mode, &self.x, &self.u, &self.du, self.t, self.t)[i],
@@ -428,6 +459,16 @@ impl Model for QuarterCar {
     }
 
     #[inline]
+    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
+        // The outputs by one table load each (read after every step); the
+        // rest through get_real.
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            let slot = OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_OUTPUT);
+            *o = if slot != NO_OUTPUT { self.outputs()[usize::from(slot)] } else { self.get_real(*vr).ok_or(*vr)? };
+        }
+        Ok(())
+    }
+
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
         // Inputs, set before every step: settable in every phase, so only
         // the value is checked here; refusals take the full path below.
@@ -815,6 +856,17 @@ impl QuarterCar {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_output_slots_are_the_output_roles() {
+        for vr in 0..=(MAX_REAL_VR as u32 + 5) {
+            let expected = match RealVar::from_vr(vr).map(role) {
+                Some(Role::Output(k)) => k as u8,
+                _ => NO_OUTPUT,
+            };
+            assert_eq!(OUTPUT_SLOT.get(vr as usize).copied().unwrap_or(NO_OUTPUT), expected, "vr {vr}");
+        }
+    }
 
     #[test]
     fn the_role_table_is_indexed_by_discriminant() {

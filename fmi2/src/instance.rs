@@ -170,10 +170,7 @@ impl<M: Model> Instance<M> {
 
     /// fmi2GetReal.
     pub fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Result<(), String> {
-        for (v, o) in vr.iter().zip(out.iter_mut()) {
-            *o = self.model.get_real(*v).ok_or_else(|| super::no_variable::<M>(*v, "Real"))?;
-        }
-        Ok(())
+        self.model.get_reals(vr, out).map_err(|v| super::no_variable::<M>(v, "Real"))
     }
 
     /// fmi2SetReal: all values are checked before any is applied.

@@ -126,6 +126,16 @@ pub trait Model: Sized {
     /// Read a Real; `None` if `vr` is not a Real variable (the layer words
     /// the error, so the hot path carries no message).
     fn get_real(&mut self, vr: u32) -> Option<f64>;
+    /// Read several Reals (`out` as long as `vr`); `Err(vr)` for the first
+    /// value reference that is not a Real variable. The default reads them
+    /// one by one; a model may override it with a faster batch.
+    #[inline]
+    fn get_reals(&mut self, vr: &[u32], out: &mut [f64]) -> Result<(), u32> {
+        for (v, o) in vr.iter().zip(out.iter_mut()) {
+            *o = self.get_real(*v).ok_or(*v)?;
+        }
+        Ok(())
+    }
     /// Check that a Real may be set to `value` now (nothing changes).
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String>;
     /// Set a Real that passed [`Model::check_real`].
