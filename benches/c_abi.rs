@@ -321,51 +321,28 @@ fn main() {
         assert_eq!(status, OK, "a call of the step line failed");
         assert!(y.iter().all(|v| v.is_finite()), "outputs not finite: {y:?}");
     }
-    {
-        // As fmpy and most masters step: t_k = t0 + k·1 ms and h = t_(k+1) − t_k,
-        // which differs from 1 ms by up to an ulp of t (1e-11 relative at t = 100 s).
-        let inst = Instance::new(api, CO_SIMULATION);
+    // As fmpy and most masters step: t_k = t0 + k·1 ms and h = t_(k+1) − t_k,
+    // which differs from 1 ms by up to an ulp of t (1e-11 relative at t = 100 s);
+    // on the default car and on the built-in road step (roadType 1, as in
+    // scripts/bench_fmpy.py), whose pieces take the linear step too.
+    for (name, key, road) in [
+        ("CS  the step line with h = t_(k+1) - t_k, t_k = k·1 ms (as fmpy steps)", "step_line_master_h", None),
+        ("CS  the step line on the built-in road step (roadType 1), h = t_(k+1) - t_k", "step_line_road", Some(1)),
+    ] {
+        let inst = Instance::with_road(api, CO_SIMULATION, road);
         let mut status = OK;
-        bench.measure(
-            "CS  the step line with h = t_(k+1) - t_k, t_k = k·1 ms (as fmpy steps)",
-            "step_line_master_h",
-            iters,
-            |k| {
-                let u = &inputs[k % TABLE];
-                let (t, t_next) = (k as f64 * h, (k + 1) as f64 * h);
-                // SAFETY: live instance; arrays of the given lengths.
-                unsafe {
-                    status |= (api.set_real)(inst.c, input_vrs.as_ptr(), 2, u.as_ptr());
-                    status |= (api.do_step)(inst.c, t, t_next - t, 1);
-                    status |= (api.get_real)(inst.c, outputs.as_ptr(), outputs.len(), y.as_mut_ptr());
-                }
-                black_box(&y);
-            },
-        );
-        assert_eq!(status, OK, "a call of the step line failed");
-    }
-    {
-        // The built-in road step (roadType 1, as in scripts/bench_fmpy.py):
-        // the piecewise path, which also serves road profiles and contact.
-        let inst = Instance::with_road(api, CO_SIMULATION, Some(1));
-        let mut status = OK;
-        bench.measure(
-            "CS  the step line on the built-in road step (roadType 1), h = t_(k+1) - t_k",
-            "step_line_road",
-            iters,
-            |k| {
-                let u = &inputs[k % TABLE];
-                let (t, t_next) = (k as f64 * h, (k + 1) as f64 * h);
-                // SAFETY: live instance; arrays of the given lengths.
-                unsafe {
-                    status |= (api.set_real)(inst.c, input_vrs.as_ptr(), 2, u.as_ptr());
-                    status |= (api.do_step)(inst.c, t, t_next - t, 1);
-                    status |= (api.get_real)(inst.c, outputs.as_ptr(), outputs.len(), y.as_mut_ptr());
-                }
-                black_box(&y);
-            },
-        );
-        assert_eq!(status, OK, "a call of the road step line failed");
+        bench.measure(name, key, iters, |k| {
+            let u = &inputs[k % TABLE];
+            let (t, t_next) = (k as f64 * h, (k + 1) as f64 * h);
+            // SAFETY: live instance; arrays of the given lengths.
+            unsafe {
+                status |= (api.set_real)(inst.c, input_vrs.as_ptr(), 2, u.as_ptr());
+                status |= (api.do_step)(inst.c, t, t_next - t, 1);
+                status |= (api.get_real)(inst.c, outputs.as_ptr(), outputs.len(), y.as_mut_ptr());
+            }
+            black_box(&y);
+        });
+        assert_eq!(status, OK, "{name}: a call failed");
     }
     {
         let inst = Instance::new(api, CO_SIMULATION);
