@@ -323,8 +323,8 @@ fn main() {
     }
     // As fmpy and most masters step: t_k = t0 + k·1 ms and h = t_(k+1) − t_k,
     // which differs from 1 ms by up to an ulp of t (1e-11 relative at t = 100 s);
-    // on the default car and on the built-in road step (roadType 1, as in
-    // scripts/bench_fmpy.py), whose pieces take the linear step too.
+    // on the default car and on the built-in road step (roadType 1), whose
+    // pieces take the linear step too.
     for (name, key, road) in [
         ("CS  the step line with h = t_(k+1) - t_k, t_k = k·1 ms (as fmpy steps)", "step_line_master_h", None),
         ("CS  the step line on the built-in road step (roadType 1), h = t_(k+1) - t_k", "step_line_road", Some(1)),

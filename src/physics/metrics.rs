@@ -236,7 +236,10 @@ pub struct RideMetrics {
     /// The weighted acceleration at the last sample.
     pub a_w_last: f64,
     #[serde(skip)]
-    step: Option<WkStep>,
+    steps: [Option<WkStep>; 2],
+    /// How often the filter was discretized (a diagnostic, not state).
+    #[serde(skip)]
+    discretizations: u64,
 }
 
 /// The metric values.
@@ -269,10 +272,22 @@ impl RideMetrics {
 
     /// [`Self::add`] with the canonical step `hc` of (h, t) already known.
     pub fn add_step(&mut self, filter: &WkFilter, h: f64, hc: f64, next: Sample) -> bool {
-        if self.step.as_ref().is_none_or(|s| s.h.to_bits() != hc.to_bits()) {
-            self.step = Some(WkStep::new(filter, hc));
-        }
-        let Some(step) = &self.step else { return false };
+        // Two entries, like the model's cache: a master's h = t_(k+1) − t_k
+        // can round to two neighbouring canonical steps in turn, and one
+        // entry would then recompute the exponentials every step.
+        let hit = |s: &Option<WkStep>| s.as_ref().is_some_and(|s| s.h.to_bits() == hc.to_bits());
+        let slot = if hit(&self.steps[0]) {
+            0
+        } else if hit(&self.steps[1]) {
+            1
+        } else {
+            // Replace the older entry: entry 1 becomes entry 0.
+            self.steps[0] = self.steps[1].take();
+            self.steps[1] = Some(WkStep::new(filter, hc));
+            self.discretizations += 1;
+            1
+        };
+        let Some(step) = &self.steps[slot] else { return false };
         let (a0, aw0) = (self.last.a_body, self.a_w_last);
         // Over hc, the step the filter is discretized for (h up to clock
         // rounding), so the input reaches next.a_body at its end.
@@ -441,6 +456,22 @@ mod tests {
         eprintln!("parallel vs cascade: worst {worst:e}, peak {peak}");
         // Both are exact discretizations; they differ by rounding (measured 6e-13 of the peak).
         assert!(worst <= 1e-11 * peak, "parallel vs cascade: {worst:e} (peak {peak})");
+    }
+
+    #[test]
+    fn a_master_clock_discretizes_the_filter_only_when_the_grid_changes() {
+        // fmpy's pattern: t_k = k·1 ms, h = t_(k+1) − t_k, over 100 s. The
+        // canonical step takes at most two neighbouring values per binade of
+        // t, which the two cache entries hold.
+        let f = WkFilter::new();
+        let mut m = RideMetrics::start(Sample::default());
+        for k in 0..100_000 {
+            let (t, t1) = (k as f64 * 1e-3, (k + 1) as f64 * 1e-3);
+            let a = (7.0 * t1).sin();
+            assert!(m.add(&f, t1 - t, t, Sample { a_body: a, travel: 0.0, tire_force: 0.0 }));
+        }
+        // 100 s spans the binades up to 64 … 128 s: a few per binade at most.
+        assert!(m.discretizations <= 24, "{} discretizations in 100 000 steps", m.discretizations);
     }
 
     #[test]
