@@ -89,13 +89,13 @@ pub struct Snapshot {
     pub metrics_start: f64,
 }
 
-/// The ride-quality outputs.
+/// The ride-quality outputs, in the order of [`RideMetrics::rms`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Metric {
-    RmsBodyAcceleration,
-    Aw,
-    RmsTravel,
-    RmsTireLoad,
+    RmsBodyAcceleration = 0,
+    Aw = 1,
+    RmsTravel = 2,
+    RmsTireLoad = 3,
 }
 
 /// The road parameters held in Real variables.
@@ -147,19 +147,27 @@ const MAX_REAL_VR: usize = {
     max
 };
 
-/// By value reference: the index into the output vector of the nine
-/// instantaneous outputs, [`NO_OUTPUT`] for every other value reference.
+/// By value reference, for the outputs read after every step: the index
+/// into the output vector (0 … 8), [`SLOT_ROAD`] for y_road, [`SLOT_METRIC`]
+/// + k for ride metric k; [`NO_OUTPUT`] for every other value reference.
 const OUTPUT_SLOT: [u8; MAX_REAL_VR + 1] = {
     let mut table = [NO_OUTPUT; MAX_REAL_VR + 1];
     let mut i = 0;
     while i < RealVar::ALL.len() {
-        if let Role::Output(k) = role_of(RealVar::ALL[i]) {
-            table[RealVar::ALL[i].vr() as usize] = k as u8;
-        }
+        let slot = match role_of(RealVar::ALL[i]) {
+            Role::Output(k) => k as u8,
+            Role::RoadOutput => SLOT_ROAD,
+            Role::Metric(m) => SLOT_METRIC + m as u8,
+            _ => NO_OUTPUT,
+        };
+        table[RealVar::ALL[i].vr() as usize] = slot;
         i += 1;
     }
     table
 };
+const SLOT_ROAD: u8 = 9;
+const SLOT_METRIC: u8 = 10;
+const SLOT_LAST_METRIC: u8 = SLOT_METRIC + Metric::RmsTireLoad as u8;
 const NO_OUTPUT: u8 = u8::MAX;
 
 #[inline]
@@ -317,16 +325,23 @@ impl QuarterCar {
         Sample { a_body: y[out::A_A], travel: y[out::SUSPENSION_TRAVEL], tire_force: y[out::TIRE_FORCE] }
     }
 
-    fn metric(&self, m: Metric) -> f64 {
-        match m {
-            Metric::RmsBodyAcceleration => self.metrics.rms(0),
-            Metric::Aw => self.metrics.rms(1),
-            Metric::RmsTravel => self.metrics.rms(2),
-            Metric::RmsTireLoad => {
-                let load = self.params.static_tire_load();
-                if load > 0.0 { self.metrics.rms(3) / load } else { 0.0 }
-            }
+    /// Ride metric k, in the order of [`Metric`] (the order of
+    /// [`RideMetrics::rms`]); the tyre load relative to the static load.
+    #[inline]
+    fn metric_value(&self, k: usize) -> f64 {
+        if k == Metric::RmsTireLoad as usize {
+            let load = self.params.static_tire_load();
+            if load > 0.0 { self.metrics.rms(k) / load } else { 0.0 }
+        } else {
+            self.metrics.rms(k)
         }
+    }
+
+    /// y_road: y_S plus the built-in profile (+ 0.0 without one, as the sum
+    /// with the road gives).
+    #[inline]
+    fn road_output(&self) -> f64 {
+        if self.sim.road().is_none() { self.u[inp::Y_S] + 0.0 } else { self.road_now().0 }
     }
 
     /// Every rule, with the message for a refusal.
@@ -450,10 +465,8 @@ impl Model for QuarterCar {
             Role::Road(r) => r.get(&self.road),
             Role::Input(i) => self.u[i],
             Role::Output(i) => self.outputs()[i],
-            // Without a profile y_road is y_S (+ 0.0, as the sum with the road gives).
-            Role::RoadOutput if self.sim.road().is_none() => self.u[inp::Y_S] + 0.0,
-            Role::RoadOutput => self.road_now().0,
-            Role::Metric(m) => self.metric(m),
+            Role::RoadOutput => self.road_output(),
+            Role::Metric(m) => self.metric_value(m as usize),
             Role::Derivative(i) => self.sim.derivative(self.mode, &self.x, &self.u, &self.du, self.t, self.t)[i],
         })
     }
@@ -463,8 +476,12 @@ impl Model for QuarterCar {
         // The outputs by one table load each (read after every step); the
         // rest through get_real.
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            let slot = OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_OUTPUT);
-            *o = if slot != NO_OUTPUT { self.outputs()[usize::from(slot)] } else { self.get_real(*vr).ok_or(*vr)? };
+            *o = match OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_OUTPUT) {
+                slot @ 0..SLOT_ROAD => self.outputs()[usize::from(slot)],
+                SLOT_ROAD => self.road_output(),
+                slot @ SLOT_METRIC..=SLOT_LAST_METRIC => self.metric_value(usize::from(slot - SLOT_METRIC)),
+                _ => self.get_real(*vr).ok_or(*vr)?,
+            };
         }
         Ok(())
     }
@@ -862,6 +879,8 @@ mod tests {
         for vr in 0..=(MAX_REAL_VR as u32 + 5) {
             let expected = match RealVar::from_vr(vr).map(role) {
                 Some(Role::Output(k)) => k as u8,
+                Some(Role::RoadOutput) => SLOT_ROAD,
+                Some(Role::Metric(m)) => SLOT_METRIC + m as u8,
                 _ => NO_OUTPUT,
             };
             assert_eq!(OUTPUT_SLOT.get(vr as usize).copied().unwrap_or(NO_OUTPUT), expected, "vr {vr}");
