@@ -30,26 +30,51 @@ pub unsafe fn guarded<M: Model>(
         return fmi2Status::fmi2Error;
     }
     if let Some(kind) = allowed.kind().filter(|k| *k != inst.kind) {
-        let reason = format!("{func}: only for {kind} instances; this one is {}", inst.kind);
-        return fail(inst, fmi2Status::fmi2Error, &reason);
+        return wrong_kind(inst, func, kind);
     }
     if !allowed.contains(inst.state) {
-        let reason = format!("{func}: not allowed in state {}", inst.state);
-        return fail(inst, fmi2Status::fmi2Error, &reason);
+        return wrong_state(inst, func);
     }
     let result = catch_unwind(AssertUnwindSafe(|| body(&mut *inst)));
     match result {
         Ok(Ok(status)) => status,
-        Ok(Err(reason)) => fail(inst, fmi2Status::fmi2Error, &format!("{func}: {reason}")),
-        Err(panic) => {
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            fail(inst, fmi2Status::fmi2Fatal, &format!("{func}: internal error (panic): {what}"))
-        }
+        Ok(Err(reason)) => refused(inst, func, &reason),
+        Err(panic) => panicked(inst, func, panic.as_ref()),
     }
+}
+
+// The refusals, out of line and cold: every export inlines `guarded`, and
+// its fast path should not carry their formatting.
+
+#[cold]
+#[inline(never)]
+fn wrong_kind<M>(inst: &mut Instance<M>, func: &str, kind: super::state::Kind) -> fmi2Status {
+    let reason = format!("{func}: only for {kind} instances; this one is {}", inst.kind);
+    fail(inst, fmi2Status::fmi2Error, &reason)
+}
+
+#[cold]
+#[inline(never)]
+fn wrong_state<M>(inst: &mut Instance<M>, func: &str) -> fmi2Status {
+    let reason = format!("{func}: not allowed in state {}", inst.state);
+    fail(inst, fmi2Status::fmi2Error, &reason)
+}
+
+#[cold]
+#[inline(never)]
+fn refused<M>(inst: &mut Instance<M>, func: &str, reason: &str) -> fmi2Status {
+    fail(inst, fmi2Status::fmi2Error, &format!("{func}: {reason}"))
+}
+
+#[cold]
+#[inline(never)]
+fn panicked<M>(inst: &mut Instance<M>, func: &str, panic: &(dyn std::any::Any + Send)) -> fmi2Status {
+    let what = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into());
+    fail(inst, fmi2Status::fmi2Fatal, &format!("{func}: internal error (panic): {what}"))
 }
 
 /// Log `reason` and move to the state that `status` implies.
@@ -70,11 +95,8 @@ pub unsafe fn slice_in<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a
     if n == 0 {
         return Ok(&[]);
     }
-    if ptr.is_null() {
-        return Err(format!("{what} is NULL but n = {n}"));
-    }
-    if n > isize::MAX as usize / size_of::<T>().max(1) {
-        return Err(format!("n = {n} is larger than any array"));
+    if ptr.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
+        return Err(bad_array(ptr.is_null(), what, n));
     }
     // SAFETY: non-null, and the caller guarantees n valid elements.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
@@ -88,14 +110,18 @@ pub unsafe fn slice_out<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a 
     if n == 0 {
         return Ok(&mut []);
     }
-    if ptr.is_null() {
-        return Err(format!("{what} is NULL but n = {n}"));
-    }
-    if n > isize::MAX as usize / size_of::<T>().max(1) {
-        return Err(format!("n = {n} is larger than any array"));
+    if ptr.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
+        return Err(bad_array(ptr.is_null(), what, n));
     }
     // SAFETY: non-null, and the caller guarantees n writable elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+}
+
+/// Why an array argument is refused (out of line: the common case is fine).
+#[cold]
+#[inline(never)]
+fn bad_array(null: bool, what: &str, n: usize) -> String {
+    if null { format!("{what} is NULL but n = {n}") } else { format!("n = {n} is larger than any array") }
 }
 
 /// A C string argument as text (invalid UTF-8 replaced); None if NULL.
