@@ -999,6 +999,33 @@ fn a_refused_step_changes_nothing() {
 }
 
 #[test]
+fn huge_finite_step_sizes_are_refused_promptly() {
+    // 1e37 … 1e75 once hung in nalgebra's expm (its squaring count overflowed);
+    // 1e9 s on a sine road would have been 1e12 sub-steps of 1 ms.
+    for (road, h, words) in
+        [(0, 1e40, "is not finite"), (0, 1e37, "not finite"), (6, 1e9, "needs more than 10^7 sub-steps")]
+    {
+        let inst = Instance::new("huge step", true);
+        // SAFETY: one-element arrays.
+        let s = unsafe { (fmi().set_integer)(inst.raw(), [vr("roadType")].as_ptr(), 1, [road].as_ptr()) };
+        assert_eq!(s, OK);
+        initialize(&inst, None);
+        refused(&inst, &format!("roadType {road}, h = {h:e}"), &["fmi2DoStep", words], |c| unsafe {
+            (fmi().do_step)(c, 0.0, h, TRUE)
+        });
+    }
+    // Model Exchange: an accepted step of 1e40 s leaves the ride metrics as they were.
+    let inst = Instance::new_me("huge ME step", true);
+    initialize(&inst, None);
+    assert_eq!(inst.enter_continuous_time_mode(), OK);
+    let metrics = [vr("rmsBodyAcceleration"), vr("a_w")];
+    let before = inst.real(&metrics);
+    assert_eq!(inst.set_time(1e40), OK);
+    assert_eq!(inst.completed_integrator_step(true).0, OK);
+    assert_eq!(bits(&inst.real(&metrics)), bits(&before));
+}
+
+#[test]
 fn restoring_a_state_restores_tire_lift_off() {
     let inst = Instance::new("restore", true);
     let mut state = inst.new_fmu_state(); // tireLiftOff = false

@@ -15,6 +15,7 @@
 //! exactly for that input; the integrals use the trapezoidal rule. Both
 //! are second-order accurate in the communication step.
 
+use crate::physics::solver::exp_argument_in_range;
 use nalgebra::{Complex, RowSVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, SQRT_2};
@@ -160,7 +161,7 @@ impl WkStep {
     // Only when the step size changes: kept out of the per-step code.
     #[cold]
     #[inline(never)]
-    fn new(f: &WkFilter, h: f64) -> Self {
+    fn new(f: &WkFilter, h: f64) -> Option<Self> {
         let mut step = Self { h, inv_h: 1.0 / h, phi: [[0.0; 4]; NS], g0: [[0.0; 2]; NS], g1: [[0.0; 2]; NS] };
         for (k, sec) in f.sections.iter().enumerate() {
             // exp of [[A h, b h, 0], [0, 0, h], [0, 0, 0]] with A = [[0, 1], [−a0, −a1]], b = [0, 1].
@@ -170,13 +171,16 @@ impl WkStep {
             m[(1, 1)] = -sec.a1 * h;
             m[(1, 2)] = h;
             m[(2, 3)] = h;
+            if !exp_argument_in_range(m.iter()) {
+                return None;
+            }
             let e = m.exp();
             step.phi[k] = [e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]];
             step.g0[k] = [e[(0, 2)], e[(1, 2)]];
             // Input u0 + s·t: the last column is the response to a unit slope s.
             step.g1[k] = [e[(0, 3)], e[(1, 3)]];
         }
-        step
+        Some(step)
     }
 
     /// The section states after the step, for input a0 at its start
@@ -282,8 +286,10 @@ impl RideMetrics {
             1
         } else {
             // Replace the older entry: entry 1 becomes entry 0.
+            // A step size beyond any use (see checked_exp): refused, nothing changed.
+            let Some(fresh) = WkStep::new(filter, hc) else { return false };
             self.steps[0] = self.steps[1].take();
-            self.steps[1] = Some(WkStep::new(filter, hc));
+            self.steps[1] = Some(fresh);
             self.discretizations += 1;
             1
         };

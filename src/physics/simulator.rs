@@ -22,6 +22,8 @@ use nalgebra::{Complex, SMatrix, SVector};
 pub const CHECK_INTERVAL: f64 = 1e-3;
 /// Switching instants are located to this accuracy [s].
 pub const SWITCH_TOLERANCE: f64 = 1e-12;
+/// A step needing more sub-steps than this (10⁴ s at 1 ms) is refused.
+const MAX_SUB_STEPS: f64 = 1e7;
 /// More switches than this in one step means chattering: the step fails.
 const MAX_SWITCHES: usize = 10_000;
 
@@ -301,7 +303,12 @@ impl Simulator {
             // Without a breakpoint or switch the span is the master's h itself,
             // not a difference of times, so sub-steps do not depend on t.
             let span = if ta == t && tb == t_end { h } else { tb - ta };
-            let n = (span / CHECK_INTERVAL).ceil().max(1.0) as usize;
+            let n = (span / CHECK_INTERVAL).ceil().max(1.0);
+            // Sub-steps of at most CHECK_INTERVAL: a step of 1e9 s would be 1e12 of them.
+            if n > MAX_SUB_STEPS {
+                return Err(SolverError::TooManySubSteps(h));
+            }
+            let n = n as usize;
             let delta = span / n as f64;
             let mut switched = false;
             // One piece up to tb; its particular solution is carried from one

@@ -65,6 +65,18 @@ impl CanonicalStep {
     }
 }
 
+/// Beyond this magnitude of an entry of A·h the exponential is refused:
+/// nalgebra's scaling-and-squaring count overflows for entries near 1e40
+/// and then squares without end, and any physical step is far below it
+/// (the default car reaches it at h ≈ 1e25 s).
+const EXP_ARGUMENT_LIMIT: f64 = 1e30;
+
+/// Whether the exponential of a matrix with these entries may be taken:
+/// all finite and within [`EXP_ARGUMENT_LIMIT`].
+pub fn exp_argument_in_range<'a>(entries: impl IntoIterator<Item = &'a f64>) -> bool {
+    entries.into_iter().all(|v| v.abs() <= EXP_ARGUMENT_LIMIT)
+}
+
 /// Why a step could not be taken.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SolverError {
@@ -74,6 +86,8 @@ pub enum SolverError {
     NotFinite(f64),
     /// The contact mode switched without end (at this time).
     Chattering(f64),
+    /// The step needs more sub-steps than the piecewise stepper takes.
+    TooManySubSteps(f64),
 }
 
 impl fmt::Display for SolverError {
@@ -82,6 +96,10 @@ impl fmt::Display for SolverError {
             Self::BadStepSize(h) => write!(f, "step size h = {h} refused: must be finite and > 0"),
             Self::NotFinite(h) => write!(f, "the discretization for h = {h} is not finite (parameters out of range)"),
             Self::Chattering(t) => write!(f, "the contact mode switches without end at t = {t}"),
+            Self::TooManySubSteps(h) => write!(
+                f,
+                "a step of h = {h} needs more than 10^7 sub-steps of at most 1 ms (road or contact); take shorter steps"
+            ),
         }
     }
 }
@@ -116,7 +134,7 @@ impl Discretization {
         for i in 0..2 * NX {
             m[(i, i + NX)] = h;
         }
-        if !m.iter().all(|v| v.is_finite()) {
+        if !exp_argument_in_range(m.iter()) {
             return Err(SolverError::NotFinite(h));
         }
         let e = m.exp();
