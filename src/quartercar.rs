@@ -4,7 +4,7 @@
 use crate::fmi::{Logger, Model, Phase, no_variable, types::fmi2Status};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar};
 use crate::physics::metrics::{RideMetrics, Sample, WkFilter, flush_subnormal};
-use crate::physics::model::{NX, inp, out, st};
+use crate::physics::model::{NX, Stop, inp, out, st};
 use crate::physics::solver::CanonicalStep;
 use crate::physics::{Input, Mode, Output, Param, Parameters, Road, RoadParams, RoadType, Simulator, State};
 use serde::{Deserialize, Serialize};
@@ -419,14 +419,26 @@ impl Model for QuarterCar {
         }
     }
 
-    fn check_snapshot(s: &Snapshot) -> Result<(), String> {
-        s.params.validate().map_err(|e| format!("the FMU state is invalid: {e}"))?;
-        Road::new(s.road).map_err(|e| format!("the FMU state is invalid: {e}"))?;
-        if s.x.iter().chain(&s.u).chain(&s.du).chain([&s.t]).all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err("the FMU state is invalid: non-finite state, input or time".into())
+    fn check_snapshot(s: &Snapshot, initialized: bool) -> Result<(), String> {
+        let invalid = |e: String| format!("the FMU state is invalid: {e}");
+        s.params.validate().map_err(|e| invalid(e.to_string()))?;
+        s.road.check_values().map_err(invalid)?;
+        // Before initialization ends the combination may still be incomplete
+        // (it is refused at fmi2ExitInitializationMode, as when set).
+        if initialized {
+            Road::new(s.road).map_err(invalid)?;
         }
+        let m = &s.metrics;
+        let finite = s.x.iter().chain(&s.u).chain(&s.du).chain([&s.t, &s.metrics_start, &m.time, &m.a_w_last]);
+        let finite = finite.chain(&m.integrals).chain(&m.wk_sections).chain([&m.last.a_body, &m.last.travel]);
+        if !finite.chain([&m.last.tire_force]).all(|v| v.is_finite()) {
+            return Err(invalid("non-finite state, input, time or ride metric".into()));
+        }
+        // A mode the parameters cannot reach would be stepped by the wrong model.
+        if (!s.params.tire_lift_off && !s.mode.contact) || (s.params.travel_limit <= 0.0 && s.mode.stop != Stop::Free) {
+            return Err(invalid(format!("contact mode {:?} is impossible with these parameters", s.mode)));
+        }
+        Ok(())
     }
 
     fn restore(&mut self, s: &Snapshot) {

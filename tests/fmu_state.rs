@@ -958,3 +958,42 @@ fn serialized_state_restores_in_another_process() {
     assert_eq!(value("end "), [format!("{t_end:016x}")]);
     assert_eq!(a.free_fmu_state(&mut state), OK);
 }
+
+#[test]
+fn a_state_saved_before_initialization_with_an_incomplete_road_restores() {
+    // roadType Sine with roadFrequency = 0 is legal until
+    // fmi2ExitInitializationMode, so a state saved then must restore, by
+    // fmi2SetFMUstate and through bytes, and still be refused at exit.
+    let inst = Instance::new("incomplete road", true);
+    // SAFETY: one-element arrays.
+    let s = unsafe { (fmi().set_integer)(inst.raw(), [50].as_ptr(), 1, [6].as_ptr()) }; // roadType
+    assert_eq!(s, OK);
+    assert_eq!(inst.set_real(&[54], &[0.0]), OK); // roadFrequency
+    let mut state = inst.new_fmu_state();
+    assert_eq!(inst.set_fmu_state(state), OK, "{:?}", inst.log.errors());
+    let bytes = inst.serialize_fmu_state(state);
+    let mut copy: FmuState = null_mut();
+    assert_eq!(inst.deserialize_fmu_state(&bytes, &mut copy), OK, "{:?}", inst.log.errors());
+    assert_eq!(inst.set_fmu_state(copy), OK);
+    assert_eq!(inst.setup_experiment(0.0, None), OK);
+    assert_eq!(inst.enter_initialization_mode(), OK);
+    assert_eq!(inst.exit_initialization_mode(), ERROR);
+    inst.log.assert_error(&["roadType Sine needs roadFrequency > 0"]);
+    assert_eq!(inst.free_fmu_state(&mut state), OK);
+    assert_eq!(inst.free_fmu_state(&mut copy), OK);
+}
+
+#[test]
+fn deserialize_refuses_states_the_instance_kind_or_the_parameters_cannot_reach() {
+    let mut target = Target::new();
+    // A Co-Simulation instance cannot be in an ME state (it could then never step).
+    let event_mode = edit_payload(&target.bytes, |j| j["state"] = "EventMode".into());
+    target.refused(&event_mode, &["inconsistent", "never in state EventMode"], "CS state EventMode");
+    // Airborne although tyre lift-off is off: the linear model would step it.
+    let airborne = edit_payload(&target.bytes, |j| j["model"]["mode"]["contact"] = false.into());
+    target.refused(&airborne, &["contact mode", "impossible"], "contact = false without lift-off");
+    // A ride metric that is not a number.
+    let nan = edit_payload(&target.bytes, |j| j["model"]["metrics"]["a_w_last"] = "NaN".into());
+    target.refused(&nan, &["invalid"], "NaN ride metric");
+    target.finish();
+}

@@ -406,7 +406,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             let data = slice_in(bytes.cast::<u8>(), n, "serializedState")?;
             let saved = fmu_state::deserialize::<M::Snapshot>(data, M::GUID)?;
             saved.check()?;
-            M::check_snapshot(&saved.model)?;
+            M::check_snapshot(&saved.model, !saved.state.may_be_uninitialized())?;
             if slot.is_null() {
                 *slot = Box::into_raw(Box::new(FmuState::<M>::new(saved))).cast();
             } else {

@@ -38,10 +38,16 @@ pub struct Saved<S> {
 
 impl<S> Saved<S> {
     /// The checks every saved state must pass, whatever the model: a state an
-    /// instance can be in, and finite times.
+    /// instance of its kind can be in, and finite times.
     pub fn check(&self) -> Result<(), String> {
         if self.state == State::Fatal || !self.time.is_finite() || self.stop_time.is_some_and(|s| !s.is_finite()) {
             return Err("the FMU state is inconsistent (state, time or stopTime)".into());
+        }
+        if !self.state.possible_for(self.kind) {
+            return Err(format!(
+                "the FMU state is inconsistent: a {} instance is never in state {}",
+                self.kind, self.state
+            ));
         }
         Ok(())
     }

@@ -160,7 +160,7 @@ impl<M: Model> Instance<M> {
             return Err(format!("the FMU state is from a {} instance; this one is {}", saved.kind, self.kind));
         }
         saved.check()?;
-        M::check_snapshot(&saved.model)?;
+        M::check_snapshot(&saved.model, !saved.state.may_be_uninitialized())?;
         self.model.restore(&saved.model);
         self.state = saved.state;
         self.time = saved.time;

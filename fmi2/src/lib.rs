@@ -115,7 +115,9 @@ pub trait Model: Sized {
     /// Capture the model's data.
     fn snapshot(&self) -> Self::Snapshot;
     /// Check a snapshot (e.g. decoded from bytes) without applying it.
-    fn check_snapshot(snapshot: &Self::Snapshot) -> Result<(), String>;
+    /// `initialized` is false for a state saved before initialization ended
+    /// (or in Error), where values need only be valid one by one.
+    fn check_snapshot(snapshot: &Self::Snapshot, initialized: bool) -> Result<(), String>;
     /// Restore a snapshot that passed [`Model::check_snapshot`].
     fn restore(&mut self, snapshot: &Self::Snapshot);
 

@@ -50,6 +50,23 @@ impl State {
     const fn bit(self) -> u16 {
         1 << self as u16
     }
+
+    /// Whether an instance of this kind can be in this state (Fatal is
+    /// reachable, but never restorable: see `Saved::check`).
+    pub fn possible_for(self, kind: Kind) -> bool {
+        match self {
+            State::EventMode | State::ContinuousTimeMode => kind == Kind::ModelExchange,
+            State::StepComplete | State::StepFailed => kind == Kind::CoSimulation,
+            _ => true,
+        }
+    }
+
+    /// Whether the model may hold values that are only checked together at
+    /// fmi2ExitInitializationMode (also in Error, which is reachable from
+    /// before initialization).
+    pub fn may_be_uninitialized(self) -> bool {
+        matches!(self, State::Instantiated | State::InitializationMode | State::Error)
+    }
 }
 
 impl fmt::Display for State {

@@ -76,7 +76,7 @@ impl Model for SkyhookFmu {
         self.clone()
     }
 
-    fn check_snapshot(s: &Self) -> Result<(), String> {
+    fn check_snapshot(s: &Self, _initialized: bool) -> Result<(), String> {
         let ok = [s.law.c_sky, s.law.f_max].iter().all(|v| v.is_finite() && *v >= 0.0)
             && s.v_a.is_finite()
             && s.v_r.is_finite();

@@ -172,6 +172,25 @@ pub struct Road {
     sines: Vec<Sinusoid>,
 }
 
+impl RoadParams {
+    /// The rules each value obeys on its own, as the FMI setters enforce
+    /// them: finite, lengths, rates and speeds not negative, an ISO 8608
+    /// class. [`Road::new`] checks the combination.
+    pub fn check_values(&self) -> Result<(), String> {
+        let p = self;
+        if ![p.height, p.length, p.start, p.frequency, p.v, p.w].iter().all(|v| v.is_finite()) {
+            return Err("road parameters must be finite".into());
+        }
+        if [p.length, p.frequency, p.v, p.w].iter().any(|v| *v < 0.0) {
+            return Err("roadLength, roadFrequency, v and w must be >= 0".into());
+        }
+        if iso_gd0(p.class).is_none() {
+            return Err(format!("roadClass {} must be 1 (A) … 8 (H)", p.class));
+        }
+        Ok(())
+    }
+}
+
 impl Road {
     /// Check the parameters and build the profile.
     pub fn new(params: RoadParams) -> Result<Self, String> {
