@@ -23,6 +23,15 @@ fn the_real_xml_is_accepted_and_generates_the_table() {
 }
 
 #[test]
+fn start_values_are_written_as_parsed() {
+    // "+2" parses as an Integer; copied as text it would not compile.
+    let xml = XML.replacen(r#"<Integer start="2" min="1" max="8"/>"#, r#"<Integer start="+2" min="1" max="8"/>"#, 1);
+    assert_ne!(xml, XML, "test setup: roadClass start not found");
+    let code = build_script::check_and_generate(&xml).expect("start=\"+2\" is a valid Integer");
+    assert!(code.contains("Self::roadClass => Some(2_i32)") && !code.contains("+2_i32"));
+}
+
+#[test]
 fn inconsistencies_fail_with_a_message_naming_the_variable() {
     let cases = [
         (r#"name="m_R""#, r#"name="m_A""#, "'m_A' (index 2) has the same name"),

@@ -176,6 +176,7 @@ struct Var {
     causality: String,
     variability: String,
     initial: Option<String>,
+    /// The start value as a Rust literal of the type.
     start: Option<String>,
     /// min and max (Real and Integer; absent bounds are ±infinity or the i32 limits).
     range: Option<(String, String)>,
@@ -260,18 +261,22 @@ fn check_variable(index: usize, sv: &ScalarVariable, units: &BTreeSet<&str>) -> 
         (Some(_), false) => fail(format!("{what} must not have a start value (initial=\"calculated\")")),
         _ => {}
     }
-    if let Some(start) = &attrs.start {
-        let ok = match ty {
-            "Real" => start.trim().parse::<f64>().is_ok_and(f64::is_finite),
-            "Integer" => start.trim().parse::<i32>().is_ok(),
-            "Boolean" => matches!(start.trim(), "true" | "false" | "1" | "0"),
-            _ => true,
+    // Parsed once: the Rust literal for the table, the number for the range check.
+    let start = attrs.start.as_ref().map(|text| {
+        let t = text.trim();
+        let parsed = match ty {
+            "Real" => t.parse::<f64>().ok().filter(|v| v.is_finite()).map(|v| (format!("{v:?}_f64"), Some(v))),
+            "Integer" => t.parse::<i32>().ok().map(|v| (format!("{v}_i32"), Some(f64::from(v)))),
+            "Boolean" => match t {
+                "true" | "1" => Some(("true".to_string(), None)),
+                "false" | "0" => Some(("false".to_string(), None)),
+                _ => None,
+            },
+            _ => Some((format!("{text:?}"), None)),
         };
-        if !ok {
-            fail(format!("{what}: start value '{start}' is not a valid {ty}"));
-        }
-    }
-    let range = check_range(&what, ty, attrs);
+        parsed.unwrap_or_else(|| fail(format!("{what}: start value '{text}' is not a valid {ty}")))
+    });
+    let range = check_range(&what, ty, attrs, start.as_ref().and_then(|s| s.1));
     if ty == "Real" {
         match &attrs.unit {
             None => fail(format!("{what} has no unit")),
@@ -289,14 +294,14 @@ fn check_variable(index: usize, sv: &ScalarVariable, units: &BTreeSet<&str>) -> 
         causality,
         variability,
         initial,
-        start: attrs.start.clone(),
+        start: start.map(|s| s.0),
         range,
         derivative: attrs.derivative,
     }
 }
 
 /// min ≤ start ≤ max, as Rust literals of the type (None for other types).
-fn check_range(what: &str, ty: &str, attrs: &TypeAttrs) -> Option<(String, String)> {
+fn check_range(what: &str, ty: &str, attrs: &TypeAttrs, start: Option<f64>) -> Option<(String, String)> {
     let bound = |b: &Option<String>, name: &str, default: f64| -> f64 {
         match b {
             None => default,
@@ -319,7 +324,7 @@ fn check_range(what: &str, ty: &str, attrs: &TypeAttrs) -> Option<(String, Strin
     if lo > hi {
         fail(format!("{what}: min = {lo} is above max = {hi}"));
     }
-    if let Some(start) = attrs.start.as_deref().and_then(|s| s.trim().parse::<f64>().ok())
+    if let Some(start) = start
         && !(lo..=hi).contains(&start)
     {
         fail(format!("{what}: start = {start} is outside [min, max] = [{lo}, {hi}]"));
@@ -418,15 +423,7 @@ fn ident(name: &str) -> String {
 }
 
 fn rust_enum(out: &mut String, enum_name: &str, ty: &str, rust_ty: &str, vars: &[&Var]) {
-    let start = |v: &Var| -> String {
-        match (&v.start, ty) {
-            (None, _) => "None".into(),
-            (Some(s), "Real") => format!("Some({:?}_f64)", s.trim().parse::<f64>().unwrap_or_default()),
-            (Some(s), "Integer") => format!("Some({}_i32)", s.trim()),
-            (Some(s), "Boolean") => format!("Some({})", matches!(s.trim(), "true" | "1")),
-            (Some(s), _) => format!("Some({s:?})"),
-        }
-    };
+    let start = |v: &Var| -> String { v.start.as_ref().map_or("None".into(), |lit| format!("Some({lit})")) };
     let cap = |s: &str| {
         let mut c = s.chars();
         c.next().map(|f| f.to_ascii_uppercase().to_string() + c.as_str()).unwrap_or_default()
