@@ -3,7 +3,7 @@
 
 use crate::fmi::{Logger, Model, Phase, no_variable, types::fmi2Status};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar};
-use crate::physics::metrics::{RideMetrics, Sample, WkFilter, flush_subnormal};
+use crate::physics::metrics::{RideMetrics, Sample, WkFilter, flush_subnormal, per_static_load};
 use crate::physics::model::{NX, Stop, inp, out, st};
 use crate::physics::solver::CanonicalStep;
 use crate::physics::{Input, Mode, Output, Param, Parameters, Road, RoadParams, RoadType, Simulator, State};
@@ -39,30 +39,9 @@ pub struct QuarterCar {
     rounding: CanonicalStep,
 }
 
-/// The outputs of a candidate state, computed without touching the model.
-struct Probe<'a> {
-    car: &'a QuarterCar,
-    x: State,
-    mode: Mode,
-    u: Input,
-    t: f64,
-    y: Output,
-    y_valid: bool,
-}
-
-impl Probe<'_> {
-    fn outputs(&mut self) -> &Output {
-        if !self.y_valid {
-            self.y = self.car.sim.output(self.mode, &self.x, &self.u, &self.car.du, self.t, self.t);
-            self.y_valid = true;
-        }
-        &self.y
-    }
-
-    fn sample(&mut self) -> Sample {
-        let y = self.outputs();
-        Sample { a_body: y[out::A_A], travel: y[out::SUSPENSION_TRAVEL], tire_force: y[out::TIRE_FORCE] }
-    }
+/// The sampled signals of the ride metrics, from the outputs.
+fn sample_of(y: &Output) -> Sample {
+    Sample { a_body: y[out::A_A], travel: y[out::SUSPENSION_TRAVEL], tire_force: y[out::TIRE_FORCE] }
 }
 
 /// What an FMU state holds of the model. The simulator's caches are derived
@@ -313,28 +292,16 @@ impl QuarterCar {
         self.y_valid = false;
     }
 
-    /// A light copy with another state, for checking a step before it is
-    /// committed (the simulator is shared by reference semantics: only the
-    /// fields `outputs` reads are replaced).
-    fn clone_for_check(&self, x: State, mode: Mode, u: Input, t: f64) -> Probe<'_> {
-        Probe { car: self, x, mode, u, t, y: Output::zeros(), y_valid: false }
-    }
-
     fn sample(&mut self) -> Sample {
-        let y = self.outputs();
-        Sample { a_body: y[out::A_A], travel: y[out::SUSPENSION_TRAVEL], tire_force: y[out::TIRE_FORCE] }
+        sample_of(self.outputs())
     }
 
     /// Ride metric k, in the order of [`Metric`] (the order of
     /// [`RideMetrics::rms`]); the tyre load relative to the static load.
     #[inline]
     fn metric_value(&self, k: usize) -> f64 {
-        if k == Metric::RmsTireLoad as usize {
-            let load = self.params.static_tire_load();
-            if load > 0.0 { self.metrics.rms(k) / load } else { 0.0 }
-        } else {
-            self.metrics.rms(k)
-        }
+        let rms = self.metrics.rms(k);
+        if k == Metric::RmsTireLoad as usize { per_static_load(rms, self.params.static_tire_load()) } else { rms }
     }
 
     /// y_road: y_S plus the built-in profile (+ 0.0 without one, as the sum
@@ -467,12 +434,7 @@ impl Model for QuarterCar {
 
     #[inline]
     fn get_real(&mut self, vr: u32) -> Option<f64> {
-        let role = role(RealVar::from_vr(vr)?);
-        // The outputs first: read after every step.
-        if let Role::Output(i) = role {
-            return Some(self.outputs()[i]);
-        }
-        Some(match role {
+        Some(match role(RealVar::from_vr(vr)?) {
             Role::Parameter(p) => self.params.get(p),
             Role::Road(r) => r.get(&self.road),
             Role::Input(i) => self.u[i],
@@ -514,12 +476,6 @@ impl Model for QuarterCar {
 
     fn set_real(&mut self, vr: u32, value: f64) {
         let Some(var) = RealVar::from_vr(vr) else { return };
-        // The inputs first: set before every step.
-        if let Role::Input(i) = role(var) {
-            self.u[i] = value;
-            self.y_valid = false;
-            return;
-        }
         match role(var) {
             Role::Parameter(p) => {
                 // Same value: keep the cached discretizations.
@@ -654,16 +610,14 @@ impl Model for QuarterCar {
                 return Err(format!("{}: derivative order {order} refused: orders 1 and 2 are provided", var.name()));
             }
             let rate = self.sim.model(self.mode).output_rate(&self.x, &[u[0], u[1], u[2]]);
-            let (i, ds, scale) = match m {
-                Metric::RmsBodyAcceleration => (0, rate[out::A_A], 1.0),
-                Metric::Aw => (1, self.metrics.weighted_rate(&self.wk), 1.0),
-                Metric::RmsTravel => (2, rate[out::SUSPENSION_TRAVEL], 1.0),
-                Metric::RmsTireLoad => {
-                    let load = self.params.static_tire_load();
-                    (3, rate[out::TIRE_FORCE], if load > 0.0 { 1.0 / load } else { 0.0 })
-                }
+            let ds = match m {
+                Metric::RmsBodyAcceleration => rate[out::A_A],
+                Metric::Aw => self.metrics.weighted_rate(&self.wk),
+                Metric::RmsTravel => rate[out::SUSPENSION_TRAVEL],
+                Metric::RmsTireLoad => rate[out::TIRE_FORCE],
             };
-            return Ok(scale * self.metrics.rms_derivatives(i, ds)[(order - 1) as usize]);
+            let d = self.metrics.rms_derivatives(m as usize, ds)[(order - 1) as usize];
+            return Ok(if m == Metric::RmsTireLoad { per_static_load(d, self.params.static_tire_load()) } else { d });
         }
         let Role::Output(i) = role(var) else {
             return Err(format!("{} is not a continuous output", var.name()));
@@ -793,6 +747,12 @@ impl Model for QuarterCar {
 }
 
 impl QuarterCar {
+    /// The inputs after a step of h: they follow their ramp until the
+    /// master sets them again (held inputs keep their bits, -0.0 included).
+    fn inputs_after(&self, h: f64) -> Input {
+        if self.du == Input::zeros() { self.u } else { self.u + self.du * h }
+    }
+
     /// Why a step is refused when its result would not be finite.
     fn not_finite(t: f64, h: f64) -> String {
         format!(
@@ -821,8 +781,7 @@ impl QuarterCar {
         // A long rest decays into subnormal numbers, which are physically 0
         // and would make every later step ~50× slower.
         let x = x.map(flush_subnormal);
-        // The inputs follow their ramp until the master sets them again.
-        let u = if self.du != Input::zeros() { self.u + self.du * h } else { self.u };
+        let u = self.inputs_after(h);
         // The total input at t + h, where the outputs are read (at a road
         // breakpoint, the road after it, as everywhere).
         let (mut ut, mut dut) = (u, self.du);
@@ -864,10 +823,9 @@ impl QuarterCar {
             });
         }
         let x = x.map(flush_subnormal);
-        let u = self.u + self.du * h;
-        let mut next = self.clone_for_check(x, mode, u, t + h);
-        let sample = next.sample();
-        let y = *next.outputs();
+        let u = self.inputs_after(h);
+        let y = self.sim.output(mode, &x, &u, &self.du, t + h, t + h);
+        let sample = sample_of(&y);
         let finite = y.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
         if !(finite && self.metrics.add_step(&self.wk, h, hc, sample)) {
             return Err(Self::not_finite(t, h));

@@ -208,6 +208,11 @@ impl WkFilter {
     }
 }
 
+/// A tyre-load metric relative to the static load (0 without one).
+pub fn per_static_load(v: f64, static_load: f64) -> f64 {
+    if static_load > 0.0 { v / static_load } else { 0.0 }
+}
+
 /// 0 for subnormal values: physically nothing, and they make every
 /// floating-point operation on them very slow.
 pub fn flush_subnormal(v: f64) -> f64 {
@@ -376,7 +381,7 @@ impl RideMetrics {
             rms_body_acceleration: rms(0),
             a_w: rms(1),
             rms_travel: rms(2),
-            rms_tire_load_ratio: if static_load > 0.0 { rms(3) / static_load } else { 0.0 },
+            rms_tire_load_ratio: per_static_load(rms(3), static_load),
         }
     }
 }

@@ -52,8 +52,6 @@ pub struct Simulator {
 pub struct StepReport {
     /// Number of contact/stop switches inside the step.
     pub switches: usize,
-    /// Whether a new discretization was computed.
-    pub new_discretization: bool,
 }
 
 impl Simulator {
@@ -318,9 +316,7 @@ impl Simulator {
             for j in 0..n {
                 let sa = ta + j as f64 * delta;
                 let sb = if j + 1 == n { tb } else { ta + (j + 1) as f64 * delta };
-                let (disc, fresh) = self.modes[m.index()].solver.discretization(delta, sa)?;
-                let disc = *disc;
-                report.new_discretization |= fresh;
+                let disc = *self.modes[m.index()].solver.discretization(delta, sa)?.0;
                 let xp_b = self.particular(m, &piece, sb);
                 let xb = Self::advance(&disc, &piece, &(xa - xp_a), u, du, t, sa) + xp_b;
                 if let Some((tau, slot)) = self.first_switch(m, &piece, &xa, &xb, u, du, t, sa, sb)? {

@@ -111,8 +111,6 @@ impl std::error::Error for SolverError {}
 pub struct Discretization {
     /// The step size these matrices are for.
     pub h: f64,
-    /// Φ = e^{Ah}.
-    pub phi: SMatrix<f64, NX, NX>,
     /// Φ − I = AΨ, accurate even when Φ is close to I.
     pub phi_minus_i: SMatrix<f64, NX, NX>,
     /// Γ = ∫₀ʰ e^{As} ds · B (response to the input value).
@@ -124,6 +122,11 @@ pub struct Discretization {
 }
 
 impl Discretization {
+    /// Φ = e^{Ah} (the step itself uses Φ − I).
+    pub fn phi(&self) -> SMatrix<f64, NX, NX> {
+        self.phi_minus_i + SMatrix::identity()
+    }
+
     /// Discretize `ss` exactly for step size `h` (one 12×12 matrix exponential).
     pub fn new(ss: &StateSpace, h: f64) -> Result<Self, SolverError> {
         if !(h.is_finite() && h > 0.0) {
@@ -141,14 +144,8 @@ impl Discretization {
         let psi = e.fixed_view::<NX, NX>(0, NX).into_owned();
         let psi2 = e.fixed_view::<NX, NX>(0, 2 * NX).into_owned();
         let phi_minus_i = ss.a * psi;
-        let d = Self {
-            h,
-            phi: phi_minus_i + SMatrix::identity(),
-            phi_minus_i,
-            gamma: psi * ss.b,
-            gamma_rate: psi2 * ss.b + psi * ss.e,
-            gamma_affine: psi * ss.gx,
-        };
+        let d =
+            Self { h, phi_minus_i, gamma: psi * ss.b, gamma_rate: psi2 * ss.b + psi * ss.e, gamma_affine: psi * ss.gx };
         if d.phi_minus_i.iter().chain(d.gamma.iter()).chain(d.gamma_rate.iter()).all(|v| v.is_finite()) {
             Ok(d)
         } else {
