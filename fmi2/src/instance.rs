@@ -173,16 +173,27 @@ impl<M: Model> Instance<M> {
         self.model.get_reals(vr, out).map_err(|v| super::no_variable::<M>(v, "Real"))
     }
 
-    /// fmi2SetReal: all values are checked before any is applied.
-    pub fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Result<(), String> {
+    /// Check every value, then apply them all: a refused batch changes nothing.
+    fn check_then_apply<T: Copy>(
+        &mut self,
+        vr: &[u32],
+        values: &[T],
+        check: impl Fn(&M, u32, T, Phase) -> Result<(), String>,
+        apply: impl Fn(&mut M, u32, T),
+    ) -> Result<(), String> {
         let phase = self.phase();
         for (v, x) in vr.iter().zip(values) {
-            self.model.check_real(*v, *x, phase)?;
+            check(&self.model, *v, *x, phase)?;
         }
         for (v, x) in vr.iter().zip(values) {
-            self.model.set_real(*v, *x);
+            apply(&mut self.model, *v, *x);
         }
         Ok(())
+    }
+
+    /// fmi2SetReal: all values are checked before any is applied.
+    pub fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Result<(), String> {
+        self.check_then_apply(vr, values, M::check_real, M::set_real)
     }
 
     /// fmi2GetInteger.
@@ -195,38 +206,17 @@ impl<M: Model> Instance<M> {
 
     /// fmi2SetInteger.
     pub fn set_integer(&mut self, vr: &[u32], values: &[i32]) -> Result<(), String> {
-        let phase = self.phase();
-        for (v, x) in vr.iter().zip(values) {
-            self.model.check_integer(*v, *x, phase)?;
-        }
-        for (v, x) in vr.iter().zip(values) {
-            self.model.set_integer(*v, *x);
-        }
-        Ok(())
+        self.check_then_apply(vr, values, M::check_integer, M::set_integer)
     }
 
     /// fmi2SetBoolean.
     pub fn set_boolean(&mut self, vr: &[u32], values: &[bool]) -> Result<(), String> {
-        let phase = self.phase();
-        for (v, x) in vr.iter().zip(values) {
-            self.model.check_boolean(*v, *x, phase)?;
-        }
-        for (v, x) in vr.iter().zip(values) {
-            self.model.set_boolean(*v, *x);
-        }
-        Ok(())
+        self.check_then_apply(vr, values, M::check_boolean, M::set_boolean)
     }
 
     /// fmi2SetString.
     pub fn set_string(&mut self, vr: &[u32], values: &[&str]) -> Result<(), String> {
-        let phase = self.phase();
-        for (v, x) in vr.iter().zip(values) {
-            self.model.check_string(*v, x, phase)?;
-        }
-        for (v, x) in vr.iter().zip(values) {
-            self.model.set_string(*v, x);
-        }
-        Ok(())
+        self.check_then_apply(vr, values, M::check_string, M::set_string)
     }
 
     /// fmi2SetRealInputDerivatives: all entries are checked before any is applied.

@@ -124,7 +124,6 @@ pub trait Model: Sized {
     /// Name and type of the variable with this value reference (any type).
     fn describe_vr(vr: u32) -> Option<(&'static str, &'static str)>;
 
-    /// Read a Real.
     /// Read a Real; `None` if `vr` is not a Real variable (the layer words
     /// the error, so the hot path carries no message).
     fn get_real(&mut self, vr: u32) -> Option<f64>;
@@ -226,6 +225,8 @@ pub trait Model: Sized {
 }
 
 /// The message for a value reference that is not a variable of type `ty`.
+#[cold]
+#[inline(never)]
 pub fn no_variable<M: Model>(vr: u32, ty: &str) -> String {
     match M::describe_vr(vr) {
         Some((name, actual)) => format!("value reference {vr} is '{name}' of type {actual}, not {ty}"),

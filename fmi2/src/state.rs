@@ -93,6 +93,11 @@ impl Allowed {
         Self { bits, only: None }
     }
 
+    /// Every state but `s`.
+    const fn all_but(s: State) -> Self {
+        Self { bits: (Fatal.bit() << 1) - 1 - s.bit(), only: None }
+    }
+
     const fn only(self, kind: Kind) -> Self {
         Self { bits: self.bits, only: Some(kind) }
     }
@@ -110,17 +115,8 @@ impl Allowed {
 
 use State::*;
 
-/// fmi2SetDebugLogging, fmi2FreeInstance, fmi2Reset, FMU-state functions.
-pub const ANY_BUT_FATAL: Allowed = Allowed::of(&[
-    Instantiated,
-    InitializationMode,
-    EventMode,
-    ContinuousTimeMode,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-]);
+/// fmi2SetDebugLogging, fmi2Reset, FMU-state functions.
+pub const ANY_BUT_FATAL: Allowed = Allowed::all_but(Fatal);
 /// fmi2SetupExperiment, fmi2EnterInitializationMode.
 pub const INSTANTIATED: Allowed = Allowed::of(&[Instantiated]);
 /// fmi2ExitInitializationMode.
