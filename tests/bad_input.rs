@@ -1089,6 +1089,7 @@ fn an_accepted_step_has_finite_outputs() {
 #[test]
 fn output_derivatives_of_every_continuous_output() {
     let (inst, _) = reach(false, St::StepComplete);
+    let mut checked = 0;
     for v in spec::variables()
         .iter()
         .filter(|v| v.ty == Ty::Real && v.causality == "output" && v.variability == "continuous")
@@ -1096,7 +1097,10 @@ fn output_derivatives_of_every_continuous_output() {
         let (s, d) = inst.get_real_output_derivatives(&[v.vr], &[1]);
         assert_eq!(s, OK, "d/dt {}: {:?}", v.name, inst.log.errors());
         assert!(d[0].is_finite());
+        checked += 1;
     }
+    // 9 kinematic outputs, y_road and the 4 ride metrics.
+    assert_eq!(checked, 14, "continuous Real outputs of the XML");
 }
 
 // ---------------------------------------------------------------------------

@@ -231,10 +231,10 @@ fn zoh_step(x: [f64; 2], u: f64, h: f64) -> [f64; 2] {
 // Instances
 // ---------------------------------------------------------------------------
 
-/// A Co-Simulation instance with `p`, initialized at t = 0 (StepComplete).
+/// `inst` with `p`, initialized at t = 0 (parameters go between setup and
+/// initialization mode, so common::initialize_at does not fit).
 #[track_caller]
-fn cs_with(name: &str, p: &Params, stop: Option<f64>) -> Instance {
-    let inst = Instance::new(name, true);
+fn initialized_with(inst: Instance, p: &Params, stop: Option<f64>) -> Instance {
     assert_eq!(inst.setup_experiment(0.0, stop), OK);
     p.apply(&inst);
     assert_eq!(inst.enter_initialization_mode(), OK);
@@ -243,16 +243,16 @@ fn cs_with(name: &str, p: &Params, stop: Option<f64>) -> Instance {
     inst
 }
 
+/// A Co-Simulation instance with `p`, initialized at t = 0 (StepComplete).
+#[track_caller]
+fn cs_with(name: &str, p: &Params, stop: Option<f64>) -> Instance {
+    initialized_with(Instance::new(name, true), p, stop)
+}
+
 /// A Model Exchange instance with `p`, initialized at t = 0 (EventMode).
 #[track_caller]
 fn me_with(name: &str, p: &Params) -> Instance {
-    let inst = Instance::new_me(name, true);
-    assert_eq!(inst.setup_experiment(0.0, None), OK);
-    p.apply(&inst);
-    assert_eq!(inst.enter_initialization_mode(), OK);
-    assert_eq!(inst.exit_initialization_mode(), OK, "{:?}", inst.log.errors());
-    p.assert_in(&inst);
-    inst
+    initialized_with(Instance::new_me(name, true), p, None)
 }
 
 /// A Model Exchange instance with `p` in ContinuousTimeMode.

@@ -656,36 +656,33 @@ impl Instance {
         unsafe { (fmi().set_continuous_states)(self.c, x.as_ptr(), x.len()) }
     }
 
+    /// Call an ME array getter (`f(c, out, n)`) on n NaNs: NaN is left
+    /// where nothing was written.
+    fn nan_filled(&self, n: usize, f: unsafe extern "C" fn(C, *mut f64, usize) -> S) -> (Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; n];
+        // SAFETY: `out` holds n elements.
+        let s = unsafe { f(self.c, out.as_mut_ptr(), n) };
+        (s, out)
+    }
+
     /// fmi2GetContinuousStates with nx = n; NaN where nothing was written.
     pub fn get_continuous_states(&self, n: usize) -> (Status, Vec<f64>) {
-        let mut x = vec![f64::NAN; n];
-        // SAFETY: `x` holds n elements.
-        let s = unsafe { (fmi().get_continuous_states)(self.c, x.as_mut_ptr(), n) };
-        (s, x)
+        self.nan_filled(n, fmi().get_continuous_states)
     }
 
     /// fmi2GetDerivatives with nx = n; NaN where nothing was written.
     pub fn get_derivatives(&self, n: usize) -> (Status, Vec<f64>) {
-        let mut dx = vec![f64::NAN; n];
-        // SAFETY: `dx` holds n elements.
-        let s = unsafe { (fmi().get_derivatives)(self.c, dx.as_mut_ptr(), n) };
-        (s, dx)
+        self.nan_filled(n, fmi().get_derivatives)
     }
 
     /// fmi2GetEventIndicators with ni = n; NaN where nothing was written.
     pub fn get_event_indicators(&self, n: usize) -> (Status, Vec<f64>) {
-        let mut z = vec![f64::NAN; n];
-        // SAFETY: `z` holds n elements.
-        let s = unsafe { (fmi().get_event_indicators)(self.c, z.as_mut_ptr(), n) };
-        (s, z)
+        self.nan_filled(n, fmi().get_event_indicators)
     }
 
     /// fmi2GetNominalsOfContinuousStates with nx = n; NaN where nothing was written.
     pub fn get_nominals(&self, n: usize) -> (Status, Vec<f64>) {
-        let mut x = vec![f64::NAN; n];
-        // SAFETY: `x` holds n elements.
-        let s = unsafe { (fmi().get_nominals_of_continuous_states)(self.c, x.as_mut_ptr(), n) };
-        (s, x)
+        self.nan_filled(n, fmi().get_nominals_of_continuous_states)
     }
 
     /// fmi2GetFMUstate: a new state if `*state` is NULL, else `*state` overwritten.

@@ -49,27 +49,17 @@ T_END = 2.0
 INTERVALS = (1e-3, 1e-2)
 
 
+def _shape(feature):
+    """The feature's parameters in the order the reference functions take them."""
+    return tuple(feature[k] for k in ("roadHeight", "roadLength", "roadStart", "v", "roadFrequency"))
+
+
 def profile(kind, t, feature=FEATURE):
-    return road_profile(
-        kind,
-        t,
-        feature["roadHeight"],
-        feature["roadLength"],
-        feature["roadStart"],
-        feature["v"],
-        feature["roadFrequency"],
-    )
+    return road_profile(kind, t, *_shape(feature))
 
 
 def pieces(kind, feature=FEATURE):
-    return road_pieces(
-        kind,
-        feature["roadHeight"],
-        feature["roadLength"],
-        feature["roadStart"],
-        feature["v"],
-        feature["roadFrequency"],
-    )
+    return road_pieces(kind, *_shape(feature))
 
 
 @functools.lru_cache(maxsize=None)
