@@ -104,12 +104,14 @@ impl Model for SkyhookFmu {
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
         let var = real(vr)?;
         phase.may_set(var.causality(), var.variability()).map_err(|why| format!("{} {why}", var.name()))?;
-        match var {
-            RealVar::c_sky | RealVar::F_max if !(value.is_finite() && value >= 0.0) => {
-                Err(format!("{} = {value} refused: must be finite and >= 0", var.name()))
-            }
-            _ if !value.is_finite() => Err(format!("{} = {value} refused: must be finite", var.name())),
-            _ => Ok(()),
+        // The XML's min/max (c_sky, F_max >= 0) are the rules.
+        let (lo, hi) = var.range();
+        if !value.is_finite() {
+            Err(format!("{} = {value} refused: must be finite", var.name()))
+        } else if value < lo || value > hi {
+            Err(format!("{} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml", var.name()))
+        } else {
+            Ok(())
         }
     }
 
