@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
+from fmu_driver import initialize
 from quartercar_reference import (
     DERIVATIVE_VRS,
     INPUT_VRS,
@@ -54,26 +55,6 @@ CONFIGS = {
 RTOL = 1e-14
 
 
-BOOLEANS = ("bodyFixed", "tireLiftOff")
-
-
-def set_params(fmu, overrides):
-    for name, value in overrides.items():
-        if name in BOOLEANS:
-            fmu.setBoolean([VR[name]], [bool(value)])
-        else:
-            fmu.setReal([VR[name]], [float(value)])
-
-
-def initialized(fmu, overrides, u0=(0.0, 0.0)):
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    set_params(fmu, overrides)
-    fmu.setReal(INPUT_VRS, list(u0))
-    fmu.exitInitializationMode()
-    return fmu
-
-
 def jacobian(fmu, unknowns, knowns):
     """One fmi2GetDirectionalDerivative call per known, seed e_j."""
     J = np.empty((len(unknowns), len(knowns)))
@@ -105,7 +86,7 @@ def config(request):
 
 def me_instance(make_model, overrides):
     model = make_model()
-    initialized(model, overrides, u0=(0.03, 100.0))
+    initialize(model, overrides, u0=(0.03, 100.0))
     # in event mode now; continuous-time mode as a solver would use it
     model.newDiscreteStates()
     model.enterContinuousTimeMode()
@@ -175,7 +156,7 @@ def test_me_partials_follow_a_parameter_change_in_event_mode(make_model):
 
 def test_cs_outputs_with_respect_to_inputs_give_D(make_slave, config):
     overrides = CONFIGS[config]
-    slave = initialized(make_slave(), overrides, u0=(0.02, -50.0))
+    slave = initialize(make_slave(), overrides, u0=(0.02, -50.0))
     A, B, C, D = state_space(params(**overrides))
     assert_matrix(jacobian(slave, OUTPUT_VRS, INPUT_VRS), D, f"{config}: CS D at t = 0")
     # after some steps (state away from 0) and with other inputs: still D
@@ -214,7 +195,7 @@ def test_y_road_and_metric_partials(make_model, make_slave):
     expected = np.zeros_like(got)
     expected[0, 0] = 1.0
     assert np.array_equal(got, expected), got
-    slave = initialized(make_slave(), {}, u0=(0.02, -50.0))
+    slave = initialize(make_slave(), {}, u0=(0.02, -50.0))
     for _ in range(5):
         slave.doStep(currentCommunicationPoint=slave.getRealStatus(2), communicationStepSize=0.01)
     got = jacobian(slave, [VR["y_road"]] + METRIC_VRS, INPUT_VRS)

@@ -6,26 +6,11 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException  # fmpy defines it in fmi1 (not re-exported by fmi2)
 
+from fmu_driver import initialize, set_params
 from quartercar_reference import DEFAULTS, OUTPUT_VRS, VR, assert_outputs_close, params, simulate
 
 REAL_PARAMS = ["m_A", "m_R", "c_A", "d_A", "c_R", "d_R", "g"]
 P_RUN = {"m_A": 400.0, "c_A": 25000.0, "d_R": 50.0}
-
-
-def set_params(slave, overrides):
-    for name, value in overrides.items():
-        if name == "bodyFixed":
-            slave.setBoolean([VR[name]], [bool(value)])
-        else:
-            slave.setReal([VR[name]], [float(value)])
-
-
-def start(slave, overrides=None, u0=(0.0, 0.0)):
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    set_params(slave, overrides or {})
-    slave.setReal([VR["y_S"], VR["F_A"]], list(u0))
-    slave.exitInitializationMode()
 
 
 def run(slave, steps, inputs, t0=0.0):
@@ -55,7 +40,7 @@ def variable_schedule(seed=1):
 def test_variable_step_size_matches_exact_reference(make_slave):
     steps, inputs = variable_schedule()
     slave = make_slave()
-    start(slave, P_RUN, u0=inputs[0])
+    initialize(slave, P_RUN, u0=inputs[0])
     times, Y = run(slave, steps, inputs)
     Y_ref = simulate(params(**P_RUN), times, inputs)
     # Exact ZOH per step on both sides; inputs jump every step, steps span
@@ -70,7 +55,7 @@ def test_negative_mass_is_refused_and_old_value_kept(make_slave, phase):
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
     else:
-        start(slave, u0=(0.02, 0.0))
+        initialize(slave, u0=(0.02, 0.0))
         run(slave, [1e-3] * 3, [(0.02, 0.0)] * 3)
     assert slave.getReal([VR["m_A"]]) == [317.5]
     with pytest.raises(FMICallException):
@@ -81,7 +66,7 @@ def test_negative_mass_is_refused_and_old_value_kept(make_slave, phase):
 
 def test_nan_input_is_refused_and_old_value_kept(make_slave):
     slave = make_slave()
-    start(slave, u0=(0.02, 0.0))
+    initialize(slave, u0=(0.02, 0.0))
     run(slave, [1e-3] * 5, [(0.02, 0.0)] * 5)
     before = slave.getReal(OUTPUT_VRS)
     with pytest.raises(FMICallException):
@@ -95,7 +80,7 @@ def test_nan_input_is_refused_and_old_value_kept(make_slave):
 @pytest.mark.parametrize("offset", [0.25, -1e-3])
 def test_dostep_at_wrong_communication_point_is_refused(make_slave, offset):
     slave = make_slave()
-    start(slave, u0=(0.02, 0.0))
+    initialize(slave, u0=(0.02, 0.0))
     times, Y = run(slave, [1e-3] * 4, [(0.02, 0.0)] * 4)
     t = times[-1]
     with pytest.raises(FMICallException):

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
+from fmu_driver import initialize
 from quartercar_reference import (
     INPUT_VRS,
     OUTPUT_VRS,
@@ -43,22 +44,6 @@ from quartercar_reference import (
 H = 0.1  # communication step [s]
 N = 20  # steps: 2 s
 K_RAMP = 0.1  # road ramp rate [m/s]
-
-
-def set_params(slave, overrides):
-    for name, value in overrides.items():
-        if name == "bodyFixed":
-            slave.setBoolean([VR[name]], [bool(value)])
-        else:
-            slave.setReal([VR[name]], [float(value)])
-
-
-def start(slave, overrides):
-    slave.setupExperiment(startTime=0.0)
-    slave.enterInitializationMode()
-    set_params(slave, overrides)
-    slave.setReal(INPUT_VRS, [0.0, 0.0])
-    slave.exitInitializationMode()
 
 
 def ramp_run(slave, slopes, h=H, n=N, with_derivatives=True, on_point=None):
@@ -85,7 +70,7 @@ def ramp_run(slave, slopes, h=H, n=N, with_derivatives=True, on_point=None):
 
 def test_seed_ramp_with_input_derivatives_matches_closed_form(make_slave):
     slave = make_slave()
-    start(slave, SEED)
+    initialize(slave, SEED)
     t, Y = ramp_run(slave, [K_RAMP, 0.0])
     y, v = seed_ramp(t, K_RAMP)
     # Exact FOH stepping: only round-off of the exponential over 20 steps
@@ -107,7 +92,7 @@ def test_input_derivative_set_once_is_followed_by_the_fmu(make_slave):
     # slope stays in force until set again), so setting the slope once at
     # t = 0 and never touching y_S again gives the same ramp response.
     slave = make_slave()
-    start(slave, SEED)
+    initialize(slave, SEED)
     slave.setRealInputDerivatives([VR["y_S"]], [1], [K_RAMP])
     t = 0.0
     Y = []
@@ -122,7 +107,7 @@ def test_input_derivative_set_once_is_followed_by_the_fmu(make_slave):
 
 def test_seed_ramp_without_input_derivatives_is_zero_order_hold(make_slave):
     slave = make_slave()
-    start(slave, SEED)
+    initialize(slave, SEED)
     t, Y = ramp_run(slave, [K_RAMP, 0.0], with_derivatives=False)
     # zero-order hold: y_S = k t_n held over [t_n, t_n + h]
     u = np.column_stack([K_RAMP * np.arange(N + 1) * H, np.zeros(N + 1)])
@@ -144,7 +129,7 @@ SLOPES_DAMPED = [K_RAMP, 2000.0]  # y_S rate [m/s], F_A rate [N/s]
 
 def test_default_car_ramp_with_tyre_damping_matches_exact_foh(make_slave):
     slave = make_slave()
-    start(slave, P_DAMPED)
+    initialize(slave, P_DAMPED)
     t, Y = ramp_run(slave, SLOPES_DAMPED)
     p = params(**P_DAMPED)
     values = np.outer(np.arange(N + 1) * H, SLOPES_DAMPED)
@@ -183,7 +168,7 @@ def test_tyre_damper_rate_term_in_the_wheel_equation(make_slave):
     exactly that (the first-order output derivatives of v_R as well)."""
     p = params(**P_DAMPED)
     slave = make_slave()
-    start(slave, P_DAMPED)
+    initialize(slave, P_DAMPED)
     slave.setRealInputDerivatives([VR["y_S"]], [1], [K_RAMP])
     expected = p["d_R"] * K_RAMP / p["m_R"]
     a_R = slave.getReal([VR["a_R"]])[0]
@@ -222,7 +207,7 @@ def output_rates(p, x, u, du):
 def test_output_derivatives_equal_the_reference(make_slave):
     p = params(**P_DAMPED)
     slave = make_slave()
-    start(slave, P_DAMPED)
+    initialize(slave, P_DAMPED)
     slopes = np.array(SLOPES_DAMPED)
     checked = []
 
@@ -259,7 +244,7 @@ def test_first_output_derivative_agrees_with_finite_differences(make_slave):
     n = 5000  # 0.5 s
     slopes = np.array(SLOPES_DAMPED)
     slave = make_slave()
-    start(slave, P_DAMPED)
+    initialize(slave, P_DAMPED)
     # slopes set once: the FMU follows the ramps itself (see above), so every
     # communication point is on one exact trajectory
     slave.setRealInputDerivatives(INPUT_VRS, [1, 1], list(slopes))
@@ -318,7 +303,7 @@ def test_first_output_derivative_agrees_with_finite_differences(make_slave):
 )
 def test_invalid_derivative_calls_are_refused(make_slave, call):
     slave = make_slave()
-    start(slave, P_DAMPED)
+    initialize(slave, P_DAMPED)
     slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
     before = slave.getReal(OUTPUT_VRS)
     with pytest.raises(FMICallException) as e:

@@ -15,6 +15,7 @@ from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException  # fmpy defines it in fmi1 (not re-exported by fmi2)
 from fmpy.fmi2 import fmi2Error, fmi2OK, fmi2Real
 
+from fmu_driver import initialize
 from quartercar_reference import (
     DERIVATIVE_VRS,
     INPUT_VRS,
@@ -131,20 +132,8 @@ def vec(values):
     return (fmi2Real * len(values))(*values)
 
 
-def set_params(model, overrides):
-    for name, value in overrides.items():
-        if name in ("bodyFixed", "tireLiftOff"):
-            model.setBoolean([VR[name]], [bool(value)])
-        else:
-            model.setReal([VR[name]], [float(value)])
-
-
 def to_continuous_time(model, overrides=None, u0=(0.0, 0.0)):
-    model.setupExperiment(startTime=0.0)
-    model.enterInitializationMode()
-    set_params(model, overrides or {})
-    model.setReal(INPUT_VRS, list(u0))
-    model.exitInitializationMode()
+    initialize(model, overrides, u0)
     # no discrete states and no events: one call settles the event iteration
     new_discrete_states_needed, terminate, nominals_changed, values_changed, next_defined, _ = model.newDiscreteStates()
     assert (new_discrete_states_needed, terminate, next_defined) == (False, False, False)
