@@ -11,8 +11,6 @@
 //! `--quick` shortens the harness (3 runs × 1e5) for a smoke run; its numbers
 //! are not for reporting.
 
-use std::process::Command;
-
 use super::{CRATE_NAME, Result, Workspace, absolute, build_fmu, cargo, ensure_venv, run};
 
 /// `cargo xtask bench`.
@@ -39,8 +37,8 @@ pub(crate) fn bench(ws: &Workspace, args: &[&str]) -> Result<()> {
     run(&mut harness)?;
 
     ensure_venv(ws)?;
-    let mut fmpy = Command::new(ws.venv_python());
-    fmpy.arg(ws.root.join("scripts").join("bench_fmpy.py")).arg(&fmu).arg("--native").arg(&json).current_dir(&ws.root);
+    let mut fmpy = ws.script("bench_fmpy.py");
+    fmpy.arg(&fmu).arg("--native").arg(&json);
     if quick {
         fmpy.args(["--repeat", "1"]);
     }

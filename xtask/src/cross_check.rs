@@ -36,7 +36,7 @@ use std::process::Command;
 use zip::write::{SimpleFileOptions, ZipWriter};
 use zip::{CompressionMethod, ZipArchive};
 
-use super::{MODEL_IDENTIFIER, Result, Workspace, build_fmu, ensure_venv, run};
+use super::{MODEL_IDENTIFIER, Result, Workspace, build_fmu, ensure_venv, run, write_file};
 
 /// `{FMI_Version}` of the tree.
 const FMI_VERSION: &str = "2.0";
@@ -198,10 +198,7 @@ pub(crate) fn cross_check(ws: &Workspace) -> Result<PathBuf> {
     let spec_path = root.join("models.json");
     write_file(&spec_path, &spec)?;
 
-    run(Command::new(ws.venv_python())
-        .arg(ws.root.join("scripts").join("cross_check_refs.py"))
-        .arg(&spec_path)
-        .current_dir(&ws.root))?;
+    run(ws.script("cross_check_refs.py").arg(&spec_path))?;
     run(Command::new(ws.venv_python())
         .args(["-m", "fmpy.cross_check.validate_vendor_repo"])
         .arg(&root)
@@ -339,10 +336,6 @@ fn zip_error(path: &Path) -> impl Fn(zip::result::ZipError) -> String + '_ {
 }
 
 /// Writes a text file, naming it in the error.
-fn write_file(path: &Path, text: &str) -> Result<()> {
-    fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
-}
-
 /// `<Model>_ref.opt`: the four required elements, `Name, value` per line.
 fn ref_opt(model: &Model) -> String {
     format!(

@@ -127,6 +127,13 @@ impl Workspace {
     fn venv_python(&self) -> PathBuf {
         self.venv().join("bin").join("python")
     }
+
+    /// `scripts/<name>` run by the venv's interpreter, from the workspace root.
+    fn script(&self, name: &str) -> Command {
+        let mut cmd = Command::new(self.venv_python());
+        cmd.arg(self.root.join("scripts").join(name)).current_dir(&self.root);
+        cmd
+    }
 }
 
 /// The cargo binary that runs us (cargo sets `CARGO` for `cargo run`).
@@ -197,6 +204,11 @@ fn run(cmd: &mut Command) -> Result<()> {
 /// Reads a file, naming it in the error.
 fn read(path: &Path) -> Result<Vec<u8>> {
     fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+/// Write a text file, naming it in the error.
+fn write_file(path: &Path, text: &str) -> Result<()> {
+    fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// One file of the FMU archive.
@@ -367,11 +379,7 @@ fn ensure_system_packages() -> Result<()> {
 fn demo(ws: &Workspace) -> Result<()> {
     let fmu = build_fmu(ws)?;
     ensure_venv(ws)?;
-    run(Command::new(ws.venv_python())
-        .arg(ws.root.join("scripts").join("demo.py"))
-        .arg(&fmu)
-        .arg(ws.target.join("demo"))
-        .current_dir(&ws.root))
+    run(ws.script("demo.py").arg(&fmu).arg(ws.target.join("demo")))
 }
 
 /// Absolute form of a path that exists, naming it in the error.

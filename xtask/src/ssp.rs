@@ -27,7 +27,7 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use super::{Entry, Result, Workspace, build_fmu, write_zip};
+use super::{Entry, Result, Workspace, build_fmu, write_file, write_zip};
 
 const SSD_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const SSC_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
@@ -243,10 +243,6 @@ fn ssd(system: &System) -> String {
     let _ = writeln!(xml, r#"  <ssd:DefaultExperiment startTime="0.0" stopTime="{}"/>"#, number(system.stop_time));
     let _ = writeln!(xml, "</ssd:SystemStructureDescription>");
     xml
-}
-
-fn write_file(path: &Path, text: &str) -> Result<()> {
-    fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Writes one system's tree and archive from the packaged FMUs in `fmu_dir`.

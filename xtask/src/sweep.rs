@@ -8,18 +8,11 @@
 //! (carpet.png) go to `target/sweep/`. The options are the script's
 //! (`cargo xtask sweep --help` lists them) and are passed through unchanged.
 
-use std::process::Command;
-
 use super::{Result, Workspace, build_fmu, ensure_venv, run};
 
 /// `cargo xtask sweep`.
 pub(crate) fn sweep(ws: &Workspace, args: &[&str]) -> Result<()> {
     let fmu = build_fmu(ws)?;
     ensure_venv(ws)?;
-    run(Command::new(ws.venv_python())
-        .arg(ws.root.join("scripts").join("sweep.py"))
-        .arg(&fmu)
-        .arg(ws.target.join("sweep"))
-        .args(args)
-        .current_dir(&ws.root))
+    run(ws.script("sweep.py").arg(&fmu).arg(ws.target.join("sweep")).args(args))
 }
