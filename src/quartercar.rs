@@ -526,13 +526,17 @@ impl Model for QuarterCar {
     }
 
     fn set_integer(&mut self, vr: u32, value: i32) {
+        let before = self.road;
         match IntegerVar::from_vr(vr) {
             Some(IntegerVar::roadType) => self.road.kind = RoadType::from_code(value).unwrap_or(self.road.kind),
             Some(IntegerVar::roadClass) => self.road.class = value,
             Some(IntegerVar::roadSeed) => self.road.seed = value,
             None => return,
         }
-        self.road_changed();
+        // Same value: keep the road and the discretizations (as set_real does).
+        if !self.road.bit_identical(&before) {
+            self.road_changed();
+        }
     }
 
     fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {

@@ -61,6 +61,7 @@ fn real(vr: u32) -> Result<RealVar, String> {
 
 impl Model for SkyhookFmu {
     const GUID: &'static str = md::GUID;
+    const MODEL_EXCHANGE: bool = md::HAS_MODEL_EXCHANGE;
     const LOG_CATEGORIES: &'static [&'static str] = md::LOG_CATEGORIES;
     type Snapshot = SkyhookFmu;
 

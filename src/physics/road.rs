@@ -170,6 +170,8 @@ fn splitmix64(state: &mut u64) -> u64 {
 pub struct Road {
     params: RoadParams,
     sines: Vec<Sinusoid>,
+    /// Where the piecewise definition changes (fixed by the parameters).
+    breaks: [f64; 2],
 }
 
 impl RoadParams {
@@ -219,12 +221,13 @@ impl Road {
         };
         // Phases relative to the start time: sin(ω(t − t0) + φ) = sin(ωt + φ − ωt0).
         let sines = sines.into_iter().map(|s| Sinusoid { phase: s.phase - s.omega * p.start, ..s }).collect();
-        Ok(Self { params, sines })
+        Ok(Self { params, sines, breaks: Self::breakpoints_of(&params) })
     }
 
     /// No built-in profile (always valid).
     pub fn none() -> Self {
-        Self { params: RoadParams::default(), sines: Vec::new() }
+        let params = RoadParams::default();
+        Self { params, sines: Vec::new(), breaks: Self::breakpoints_of(&params) }
     }
 
     fn iso_sines(p: &RoadParams) -> Result<Vec<Sinusoid>, String> {
@@ -263,7 +266,10 @@ impl Road {
 
     /// The times where the piecewise definition changes.
     fn breakpoints(&self) -> [f64; 2] {
-        let p = &self.params;
+        self.breaks
+    }
+
+    fn breakpoints_of(p: &RoadParams) -> [f64; 2] {
         let end = if p.v > 0.0 { p.start + p.length / p.v } else { p.start };
         match p.kind {
             RoadType::None => [f64::INFINITY; 2],

@@ -27,7 +27,7 @@ use zip::write::{SimpleFileOptions, ZipWriter};
 
 /// The FMU's `modelIdentifier`: names the archive and the shared library inside it.
 /// `fmu` checks that `modelDescription.xml` declares the same identifier.
-const MODEL_IDENTIFIER: &str = "QuarterCar";
+const MODEL_IDENTIFIER: &str = quartercar::md::MODEL_IDENTIFIER;
 
 /// The cargo package (and cdylib) that holds the model.
 const CRATE_NAME: &str = "quartercar";
