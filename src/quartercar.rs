@@ -4,7 +4,7 @@
 use crate::fmi::{Logger, Model, Phase, no_variable, types::fmi2Status};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar};
 use crate::physics::metrics::{RideMetrics, Sample, WkFilter, flush_subnormal, per_static_load};
-use crate::physics::model::{NX, Stop, inp, out, st};
+use crate::physics::model::{NU, NX, NY, Stop, inp, out, st};
 use crate::physics::solver::CanonicalStep;
 use crate::physics::{Input, Mode, Output, Param, Parameters, Road, RoadParams, RoadType, Simulator, State};
 use serde::{Deserialize, Serialize};
@@ -29,8 +29,16 @@ pub struct QuarterCar {
     u: Input,
     /// Input slopes from fmi2SetRealInputDerivatives (first-order hold).
     du: Input,
-    y: Output,
+    /// Every output by its slot in [`OUTPUT_SLOT`]: y, y_road, the ride
+    /// metrics, computed together when first read (outputs are read after
+    /// every step, often all of them).
+    published: [f64; N_PUBLISHED],
+    /// `published[..NY]` (the outputs y) is current.
     y_valid: bool,
+    /// `published[NY..]` (y_road and the metrics) is current.
+    rest_valid: bool,
+    /// 1 / static tyre load (0 without one), for the tyre-load metric.
+    inv_static_load: f64,
     wk: WkFilter,
     metrics: RideMetrics,
     /// Time the metrics started (initialization).
@@ -40,7 +48,7 @@ pub struct QuarterCar {
 }
 
 /// The sampled signals of the ride metrics, from the outputs.
-fn sample_of(y: &Output) -> Sample {
+fn sample_of(y: &[f64]) -> Sample {
     Sample { a_body: y[out::A_A], travel: y[out::SUSPENSION_TRAVEL], tire_force: y[out::TIRE_FORCE] }
 }
 
@@ -144,9 +152,37 @@ const OUTPUT_SLOT: [u8; MAX_REAL_VR + 1] = {
     }
     table
 };
+/// By value reference: the index into the input vector, [`NO_INPUT`] for
+/// every variable that is not an input.
+const INPUT_SLOT: [u8; MAX_REAL_VR + 1] = {
+    let mut table = [NO_INPUT; MAX_REAL_VR + 1];
+    let mut i = 0;
+    while i < RealVar::ALL.len() {
+        if let Role::Input(k) = role_of(RealVar::ALL[i]) {
+            table[RealVar::ALL[i].vr() as usize] = k as u8;
+        }
+        i += 1;
+    }
+    table
+};
+const NO_INPUT: u8 = u8::MAX;
+/// [min, max] of each input, from the XML.
+const INPUT_RANGE: [(f64, f64); NU] = {
+    let mut table = [(0.0, 0.0); NU];
+    let mut i = 0;
+    while i < RealVar::ALL.len() {
+        if let Role::Input(k) = role_of(RealVar::ALL[i]) {
+            table[k] = RealVar::ALL[i].range();
+        }
+        i += 1;
+    }
+    table
+};
+
 const SLOT_ROAD: u8 = 9;
 const SLOT_METRIC: u8 = 10;
 const SLOT_LAST_METRIC: u8 = SLOT_METRIC + Metric::RmsTireLoad as u8;
+const N_PUBLISHED: usize = SLOT_LAST_METRIC as usize + 1;
 const NO_OUTPUT: u8 = u8::MAX;
 
 #[inline]
@@ -254,23 +290,61 @@ impl QuarterCar {
         &self.x
     }
 
+    /// The outputs y.
     #[inline]
-    fn outputs(&mut self) -> &Output {
+    fn outputs(&mut self) -> &[f64] {
         if !self.y_valid {
             self.refresh_outputs();
         }
-        &self.y
+        &self.published[..NY]
+    }
+
+    /// Every output, by slot.
+    #[inline]
+    fn published(&mut self) -> &[f64; N_PUBLISHED] {
+        if !self.y_valid {
+            self.refresh_outputs();
+        }
+        if !self.rest_valid {
+            self.refresh_rest();
+        }
+        &self.published
     }
 
     #[inline(never)]
     fn refresh_outputs(&mut self) {
-        self.y = if self.sim.is_linear() {
+        let y = if self.sim.is_linear() {
             // No profile: the total input is u itself.
             self.sim.model(Mode::LINEAR).output(&self.x, &self.u, &self.du)
         } else {
             self.sim.output(self.mode, &self.x, &self.u, &self.du, self.t, self.t)
         };
+        self.set_outputs(&y);
+    }
+
+    /// y is current; y_road and the metrics are computed when read.
+    #[inline]
+    fn set_outputs(&mut self, y: &Output) {
+        self.published[..NY].copy_from_slice(y.as_slice());
         self.y_valid = true;
+        self.rest_valid = false;
+    }
+
+    #[inline(never)]
+    fn refresh_rest(&mut self) {
+        let rms = self.metrics.rms_all();
+        self.published[usize::from(SLOT_ROAD)] = self.road_output();
+        let m = usize::from(SLOT_METRIC);
+        self.published[m..m + 3].copy_from_slice(&rms[..3]);
+        self.published[usize::from(SLOT_LAST_METRIC)] = rms[3] * self.inv_static_load;
+        self.rest_valid = true;
+    }
+
+    /// Something the outputs depend on changed.
+    #[inline]
+    fn invalidate(&mut self) {
+        self.y_valid = false;
+        self.rest_valid = false;
     }
 
     /// Road plus y_S, and its slope, at the current time.
@@ -289,19 +363,11 @@ impl QuarterCar {
             }
             Err(e) => self.road_error = Some(e),
         }
-        self.y_valid = false;
+        self.invalidate();
     }
 
     fn sample(&mut self) -> Sample {
         sample_of(self.outputs())
-    }
-
-    /// Ride metric k, in the order of [`Metric`] (the order of
-    /// [`RideMetrics::rms`]); the tyre load relative to the static load.
-    #[inline]
-    fn metric_value(&self, k: usize) -> f64 {
-        let rms = self.metrics.rms(k);
-        if k == Metric::RmsTireLoad as usize { per_static_load(rms, self.params.static_tire_load()) } else { rms }
     }
 
     /// y_road: y_S plus the built-in profile (+ 0.0 without one, as the sum
@@ -309,6 +375,16 @@ impl QuarterCar {
     #[inline]
     fn road_output(&self) -> f64 {
         if self.sim.road().is_none() { self.u[inp::Y_S] + 0.0 } else { self.road_now().0 }
+    }
+
+    /// [`Model::get_reals`] past the first value that is not an output
+    /// (out of line: it would crowd the output loop's registers).
+    #[inline(never)]
+    fn get_reals_one_by_one(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            *o = self.get_real(*vr).ok_or(*vr)?;
+        }
+        Ok(())
     }
 
     /// Every rule, with the message for a refusal.
@@ -333,7 +409,8 @@ impl QuarterCar {
 
     fn params_changed(&mut self) {
         self.sim.set_parameters(&self.params);
-        self.y_valid = false;
+        self.inv_static_load = per_static_load(1.0, self.params.static_tire_load());
+        self.invalidate();
     }
 }
 
@@ -363,8 +440,10 @@ impl Model for QuarterCar {
             t: 0.0,
             u: Input::new(start(RealVar::y_S), start(RealVar::F_A)),
             du: Input::zeros(),
-            y: Output::zeros(),
+            published: [0.0; N_PUBLISHED],
             y_valid: false,
+            rest_valid: false,
+            inv_static_load: per_static_load(1.0, params.static_tire_load()),
             wk: WkFilter::new(),
             metrics: RideMetrics::default(),
             metrics_start: 0.0,
@@ -425,7 +504,7 @@ impl Model for QuarterCar {
         self.du = Input::from(s.du);
         self.metrics = s.metrics.clone();
         self.metrics_start = s.metrics_start;
-        self.y_valid = false;
+        self.invalidate();
     }
 
     fn describe_vr(vr: u32) -> Option<(&'static str, &'static str)> {
@@ -438,24 +517,27 @@ impl Model for QuarterCar {
             Role::Parameter(p) => self.params.get(p),
             Role::Road(r) => r.get(&self.road),
             Role::Input(i) => self.u[i],
-            Role::Output(i) => self.outputs()[i],
-            Role::RoadOutput => self.road_output(),
-            Role::Metric(m) => self.metric_value(m as usize),
+            Role::Output(_) | Role::RoadOutput | Role::Metric(_) => {
+                self.published()[usize::from(OUTPUT_SLOT[vr as usize])]
+            }
             Role::Derivative(i) => self.sim.derivative(self.mode, &self.x, &self.u, &self.du, self.t, self.t)[i],
         })
     }
 
     #[inline]
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
-        // The outputs by one table load each (read after every step); the
-        // rest through get_real.
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            *o = match OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_OUTPUT) {
-                slot @ 0..SLOT_ROAD => self.outputs()[usize::from(slot)],
-                SLOT_ROAD => self.road_output(),
-                slot @ SLOT_METRIC..=SLOT_LAST_METRIC => self.metric_value(usize::from(slot - SLOT_METRIC)),
-                _ => self.get_real(*vr).ok_or(*vr)?,
-            };
+        // The outputs, read after every step, by two table loads each (all
+        // computed up front); the rest through get_real.
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        self.published();
+        for (k, (vr, o)) in vrs.iter().zip(out.iter_mut()).enumerate() {
+            let slot = usize::from(OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_OUTPUT));
+            if slot >= N_PUBLISHED {
+                return self.get_reals_one_by_one(&vrs[k..], &mut out[k..]);
+            }
+            *o = self.published[slot];
         }
         Ok(())
     }
@@ -472,6 +554,23 @@ impl Model for QuarterCar {
             }
         }
         self.check_real_fully(vr, value, phase)
+    }
+
+    #[inline]
+    fn set_inputs(&mut self, vrs: &[u32], values: &[f64]) -> bool {
+        // Into a copy: one refused value leaves u as it was.
+        let mut u = self.u;
+        for (vr, v) in vrs.iter().zip(values) {
+            let slot = usize::from(INPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_INPUT));
+            let Some(&(lo, hi)) = INPUT_RANGE.get(slot) else { return false };
+            if !(v.is_finite() && *v >= lo && *v <= hi) {
+                return false;
+            }
+            u[slot] = *v;
+        }
+        self.u = u;
+        self.invalidate();
+        true
     }
 
     fn set_real(&mut self, vr: u32, value: f64) {
@@ -491,7 +590,7 @@ impl Model for QuarterCar {
             }
             Role::Input(i) => {
                 self.u[i] = value;
-                self.y_valid = false;
+                self.invalidate();
             }
             Role::Output(_) | Role::RoadOutput | Role::Metric(_) | Role::Derivative(_) => {}
         }
@@ -589,7 +688,7 @@ impl Model for QuarterCar {
     fn set_input_derivative(&mut self, vr: u32, _order: i32, value: f64) {
         if let Some(Role::Input(i)) = RealVar::from_vr(vr).map(role) {
             self.du[i] = value;
-            self.y_valid = false;
+            self.invalidate();
         }
     }
 
@@ -663,7 +762,7 @@ impl Model for QuarterCar {
 
     fn set_time(&mut self, t: f64) {
         self.t = t;
-        self.y_valid = false;
+        self.invalidate();
     }
 
     fn get_states(&self, out: &mut [f64]) {
@@ -679,7 +778,7 @@ impl Model for QuarterCar {
 
     fn set_states(&mut self, x: &[f64]) {
         self.x.iter_mut().zip(x).for_each(|(s, v)| *s = *v);
-        self.y_valid = false;
+        self.invalidate();
     }
 
     fn get_derivatives(&mut self, out: &mut [f64]) {
@@ -712,7 +811,7 @@ impl Model for QuarterCar {
             }
         }
         self.mode = mode;
-        self.y_valid = false;
+        self.invalidate();
         self.sim.road().next_breakpoint(self.t, f64::INFINITY)
     }
 
@@ -721,10 +820,11 @@ impl Model for QuarterCar {
             return Err(format!("road parameters refused: {e}"));
         }
         self.mode = self.sim.initial_mode(&self.x, self.road_now());
-        self.y_valid = false;
+        self.invalidate();
         let first = self.sample();
         self.metrics = RideMetrics::start(first);
         self.metrics_start = self.t;
+        self.rest_valid = false;
         Ok(())
     }
 
@@ -735,6 +835,7 @@ impl Model for QuarterCar {
             let next = self.sample();
             // Non-finite (absurd states from the master): the metrics stay as they were.
             let _ = self.metrics.add(&self.wk, h, t0, next);
+            self.rest_valid = false;
         }
     }
 
@@ -765,8 +866,8 @@ impl QuarterCar {
     }
 
     /// The plain linear step (no nonlinearity; no road, or a road piece
-    /// c0 + c1·t over the whole step): a mat-vec, the three sampled signals
-    /// and the metrics; the other outputs are computed when asked for.
+    /// c0 + c1·t over the whole step): a mat-vec, the outputs and the
+    /// metrics; y_road and the metric values are computed when read.
     /// Computed into locals: a refused step changes nothing.
     fn step_linear(&mut self, t: f64, h: f64, hc: f64, road: Option<(f64, f64)>, log: &Logger) -> Result<(), String> {
         let limit = self.sim.linear_limit();
@@ -799,21 +900,16 @@ impl QuarterCar {
         if !(x.iter().all(within) && ut.iter().all(within) && dut.iter().all(within)) {
             return Err(Self::not_finite(t, h));
         }
-        let ss = self.sim.model(Mode::LINEAR);
-        let held = dut == Input::zeros();
-        let signal = |i| if held { ss.output_held(i, &x, &ut) } else { ss.output_at(i, &x, &ut, &dut) };
-        let sample = Sample {
-            a_body: signal(out::A_A),
-            travel: signal(out::SUSPENSION_TRAVEL),
-            tire_force: signal(out::TIRE_FORCE),
-        };
-        if !self.metrics.add_step(&self.wk, h, hc, sample) {
+        // All nine outputs (vectorized): the metrics sample three, and they
+        // are read after nearly every step.
+        let y = self.sim.model(Mode::LINEAR).output(&x, &ut, &dut);
+        if !self.metrics.add_step(&self.wk, h, hc, sample_of(y.as_slice())) {
             return Err(Self::not_finite(t, h));
         }
         self.x = x;
         self.u = u;
         self.t = t + h;
-        self.y_valid = false;
+        self.set_outputs(&y);
         Ok(())
     }
 
@@ -829,7 +925,7 @@ impl QuarterCar {
         let x = x.map(flush_subnormal);
         let u = self.inputs_after(h);
         let y = self.sim.output(mode, &x, &u, &self.du, t + h, t + h);
-        let sample = sample_of(&y);
+        let sample = sample_of(y.as_slice());
         let finite = y.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
         if !(finite && self.metrics.add_step(&self.wk, h, hc, sample)) {
             return Err(Self::not_finite(t, h));
@@ -838,8 +934,7 @@ impl QuarterCar {
         self.mode = mode;
         self.u = u;
         self.t = t + h;
-        self.y = y;
-        self.y_valid = true;
+        self.set_outputs(&y);
         Ok(())
     }
 }

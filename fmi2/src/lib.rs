@@ -141,6 +141,14 @@ pub trait Model: Sized {
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String>;
     /// Set a Real that passed [`Model::check_real`].
     fn set_real(&mut self, vr: u32, value: f64);
+    /// The fast path of fmi2SetReal for the inputs set before every step
+    /// (inputs may be set in every phase): if every value reference is an
+    /// input and every value acceptable, set them all and return true;
+    /// otherwise change nothing and return false, and the checked path runs.
+    #[inline]
+    fn set_inputs(&mut self, _vr: &[u32], _values: &[f64]) -> bool {
+        false
+    }
 
     /// Read an Integer.
     fn get_integer(&mut self, vr: u32) -> Result<i32, String> {

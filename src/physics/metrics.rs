@@ -335,7 +335,17 @@ impl RideMetrics {
     /// before any time has passed.
     #[inline]
     pub fn rms(&self, i: usize) -> f64 {
-        if self.time > 0.0 { (self.integrals[i] / self.time).sqrt() } else { 0.0 }
+        self.rms_all()[i]
+    }
+
+    /// All four RMS values, in the order of [`Self::rms`]: one reciprocal
+    /// and the roots side by side (they are read after every step).
+    #[inline]
+    pub fn rms_all(&self) -> [f64; 4] {
+        // The integrals are finite and ≥ 0, so before any time has passed
+        // I·0 = 0.
+        let inv_t = if self.time > 0.0 { 1.0 / self.time } else { 0.0 };
+        self.integrals.map(|i| (i * inv_t).sqrt())
     }
 
     /// d/dT and d²/dT² of metric `i`'s RMS (0 ∫a_A², 1 ∫a_w², 2 ∫travel²,

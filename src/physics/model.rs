@@ -27,6 +27,19 @@ pub type Input = SVector<f64, NU>;
 /// Output vector, indexed by [`out`].
 pub type Output = SVector<f64, NY>;
 
+/// The output rows that are kinematic in every mode: (output, its entries
+/// of [C | D] as (column, value), the rest 0; no F, no constant term).
+/// Columns 0 … 3 are the states, 4 and 5 the inputs. [`StateSpace::output`]
+/// reads these rows off x and u; a test checks every mode against them.
+pub const KINEMATIC_ROWS: [(usize, &[(usize, f64)]); 6] = [
+    (out::Y_A, &[(st::Y_A, 1.0)]),
+    (out::Y_R, &[(st::Y_R, 1.0)]),
+    (out::V_A, &[(st::V_A, 1.0)]),
+    (out::V_R, &[(st::V_R, 1.0)]),
+    (out::SUSPENSION_TRAVEL, &[(st::Y_A, 1.0), (st::Y_R, -1.0)]),
+    (out::TIRE_DEFLECTION, &[(st::Y_R, 1.0), (NX + inp::Y_S, -1.0)]),
+];
+
 /// Indices into [`State`].
 pub mod st {
     /// Body displacement.
@@ -225,31 +238,34 @@ impl StateSpace {
     }
 
     /// y = C x + D u + F u̇ (+ the mode's constant term).
+    ///
+    /// Six rows of C, D, F are kinematic and the same in every mode (see
+    /// [`KINEMATIC_ROWS`]): they are read off x and u directly. The three
+    /// force rows are the dense products. Read after every step.
+    #[inline]
     pub fn output(&self, x: &State, u: &Input, du: &Input) -> Output {
-        if *du == Input::zeros() {
-            Output::from_fn(|i, _| self.output_held(i, x, u))
-        } else {
-            Output::from_fn(|i, _| self.output_at(i, x, u, du))
+        let (c, d, f, g) = (&self.c, &self.d, &self.f, &self.gy);
+        let row = |i: usize| {
+            let cx = c[(i, 0)] * x[0] + c[(i, 1)] * x[1] + c[(i, 2)] * x[2] + c[(i, 3)] * x[3];
+            cx + (d[(i, 0)] * u[0] + d[(i, 1)] * u[1])
+        };
+        let (mut a_a, mut a_r, mut force) = (row(out::A_A), row(out::A_R), row(out::TIRE_FORCE));
+        // Held inputs: no F u̇ terms (they would be ±0 and could turn a −0 into +0).
+        if *du != Input::zeros() {
+            let rate = |i: usize| f[(i, 0)] * du[0] + f[(i, 1)] * du[1];
+            (a_a, a_r, force) = (a_a + rate(out::A_A), a_r + rate(out::A_R), force + rate(out::TIRE_FORCE));
         }
-    }
-
-    /// Output i with u̇ = 0: [`Self::output_at`] without the F u̇ terms (which
-    /// are then ±0 and change no value).
-    #[inline]
-    pub fn output_held(&self, i: usize, x: &State, u: &Input) -> f64 {
-        let (c, d) = (&self.c, &self.d);
-        let cx = c[(i, 0)] * x[0] + c[(i, 1)] * x[1] + c[(i, 2)] * x[2] + c[(i, 3)] * x[3];
-        cx + (d[(i, 0)] * u[0] + d[(i, 1)] * u[1]) + self.gy[i]
-    }
-
-    /// Output i alone, summed exactly as [`Self::output`] sums it (the
-    /// signals sampled every step cost 3 rows, not 9).
-    #[inline]
-    pub fn output_at(&self, i: usize, x: &State, u: &Input, du: &Input) -> f64 {
-        let c = &self.c;
-        let (d, f) = (&self.d, &self.f);
-        let cx = c[(i, 0)] * x[0] + c[(i, 1)] * x[1] + c[(i, 2)] * x[2] + c[(i, 3)] * x[3];
-        cx + (d[(i, 0)] * u[0] + d[(i, 1)] * u[1]) + (f[(i, 0)] * du[0] + f[(i, 1)] * du[1]) + self.gy[i]
+        let mut y = Output::zeros();
+        y[out::Y_A] = x[st::Y_A];
+        y[out::Y_R] = x[st::Y_R];
+        y[out::V_A] = x[st::V_A];
+        y[out::V_R] = x[st::V_R];
+        y[out::A_A] = a_a + g[out::A_A];
+        y[out::A_R] = a_r + g[out::A_R];
+        y[out::SUSPENSION_TRAVEL] = x[st::Y_A] - x[st::Y_R];
+        y[out::TIRE_DEFLECTION] = x[st::Y_R] - u[inp::Y_S];
+        y[out::TIRE_FORCE] = force + g[out::TIRE_FORCE];
+        y
     }
 
     /// A bound on every |x_i|, |u_j| and |u̇_j| under which no output (nor
@@ -321,6 +337,38 @@ mod tests {
         for i in 0..NY {
             assert!((rate[i] - fd[i]).abs() <= 1e-9 * (1.0 + rate[i].abs()), "rate {i}: {} vs {}", rate[i], fd[i]);
             assert!((acc[i] - fd2[i]).abs() <= 1e-7 * (1.0 + acc[i].abs()), "acc {i}: {} vs {}", acc[i], fd2[i]);
+        }
+    }
+
+    #[test]
+    fn kinematic_rows_are_the_same_in_every_mode_and_output_is_the_dense_product() {
+        let variants = [
+            Parameters::default(),
+            Parameters::seed(),
+            Parameters { tire_lift_off: true, travel_limit: 0.03, c_stop: 2e5, ..Parameters::default() },
+        ];
+        let x = State::new(0.011, -0.23, 0.0037, 0.51);
+        let u = Input::new(0.021, 155.0);
+        for p in variants {
+            for m in 0..Mode::COUNT {
+                let ss = StateSpace::for_mode(&p, Mode::from_index(m));
+                for (row, entries) in KINEMATIC_ROWS {
+                    for col in 0..NX + NU {
+                        let v = if col < NX { ss.c[(row, col)] } else { ss.d[(row, col - NX)] };
+                        let expected = entries.iter().find(|(c, _)| *c == col).map_or(0.0, |(_, v)| *v);
+                        assert_eq!(v, expected, "mode {m}, row {row}, column {col}");
+                    }
+                    assert_eq!((ss.f[(row, 0)], ss.f[(row, 1)], ss.gy[row]), (0.0, 0.0, 0.0), "mode {m}, row {row}");
+                }
+                for du in [Input::zeros(), Input::new(0.37, -12.0)] {
+                    let dense = ss.c * x + ss.d * u + ss.f * du + ss.gy;
+                    let y = ss.output(&x, &u, &du);
+                    for i in 0..NY {
+                        let tol = 1e-14 * (1.0 + dense[i].abs());
+                        assert!((y[i] - dense[i]).abs() <= tol, "mode {m}, output {i}: {} vs {}", y[i], dense[i]);
+                    }
+                }
+            }
         }
     }
 
