@@ -868,9 +868,11 @@ impl QuarterCar {
     /// The plain linear step (no nonlinearity; no road, or a road piece
     /// c0 + c1·t over the whole step): a mat-vec, the outputs and the
     /// metrics; y_road and the metric values are computed when read.
-    /// Computed into locals: a refused step changes nothing.
+    /// Computed into locals: a refused step changes nothing. Inlined into
+    /// do_step with what it calls: the step line is a few hundred
+    /// instructions, and each call level costs its register saves.
+    #[inline(always)]
     fn step_linear(&mut self, t: f64, h: f64, hc: f64, road: Option<(f64, f64)>, log: &Logger) -> Result<(), String> {
-        let limit = self.sim.linear_limit();
         let (disc, fresh) = self.sim.linear_solver().discretization_for(hc).map_err(|e| e.to_string())?;
         if fresh {
             log.log_with(fmi2Status::fmi2OK, || format!("new step size h = {h}: discretization computed (one expm)"));
@@ -881,8 +883,7 @@ impl QuarterCar {
             u0[inp::Y_S] += c0 + c1 * t;
             du0[inp::Y_S] += c1;
         }
-        let ramp = du0 != Input::zeros();
-        let x = if ramp { disc.step_ramp(&self.x, &u0, &du0) } else { disc.step(&self.x, &u0) };
+        let x = if du0 == Input::zeros() { disc.step(&self.x, &u0) } else { disc.step_ramp(&self.x, &u0, &du0) };
         // A long rest decays into subnormal numbers, which are physically 0
         // and would make every later step ~50× slower.
         let x = x.map(flush_subnormal);
@@ -895,15 +896,14 @@ impl QuarterCar {
             ut[inp::Y_S] += y;
             dut[inp::Y_S] += v;
         }
-        // Within the limit (NaN is not) every output is finite.
-        let within = |v: &f64| v.abs() <= limit;
-        if !(x.iter().all(within) && ut.iter().all(within) && dut.iter().all(within)) {
-            return Err(Self::not_finite(t, h));
-        }
-        // All nine outputs (vectorized): the metrics sample three, and they
-        // are read after nearly every step.
+        // All nine outputs: the metrics sample three, and they are read
+        // after nearly every step.
         let y = self.sim.model(Mode::LINEAR).output(&x, &ut, &dut);
-        if !self.metrics.add_step(&self.wk, h, hc, sample_of(y.as_slice())) {
+        // The outputs hold the states. One sum is finite only if every term
+        // is (a sum of finite terms that overflows also refuses: such values
+        // are far outside any physical range).
+        let sum = ((y[0] + y[1]) + (y[2] + y[3])) + ((y[4] + y[5]) + (y[6] + y[7])) + ((y[8] + ut[0]) + ut[1]);
+        if !sum.is_finite() || !self.metrics.add_step(&self.wk, h, hc, sample_of(y.as_slice())) {
             return Err(Self::not_finite(t, h));
         }
         self.x = x;
@@ -914,6 +914,7 @@ impl QuarterCar {
     }
 
     /// Road profile or contact nonlinearities: the piecewise-exact step.
+    #[inline(never)]
     fn step_piecewise(&mut self, t: f64, h: f64, hc: f64, log: &Logger) -> Result<(), String> {
         let (mut x, mut mode) = (self.x, self.mode);
         let report = self.sim.step(&mut x, &mut mode, &self.u, &self.du, t, h).map_err(|e| e.to_string())?;

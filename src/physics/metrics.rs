@@ -280,6 +280,7 @@ impl RideMetrics {
     }
 
     /// [`Self::add`] with the canonical step `hc` of (h, t) already known.
+    #[inline(always)]
     pub fn add_step(&mut self, filter: &WkFilter, h: f64, hc: f64, next: Sample) -> bool {
         // Two entries, like the model's cache: a master's h = t_(k+1) − t_k
         // can round to two neighbouring canonical steps in turn, and one

@@ -242,7 +242,7 @@ impl StateSpace {
     /// Six rows of C, D, F are kinematic and the same in every mode (see
     /// [`KINEMATIC_ROWS`]): they are read off x and u directly. The three
     /// force rows are the dense products. Read after every step.
-    #[inline]
+    #[inline(always)]
     pub fn output(&self, x: &State, u: &Input, du: &Input) -> Output {
         let (c, d, f, g) = (&self.c, &self.d, &self.f, &self.gy);
         let row = |i: usize| {
@@ -266,22 +266,6 @@ impl StateSpace {
         y[out::TIRE_DEFLECTION] = x[st::Y_R] - u[inp::Y_S];
         y[out::TIRE_FORCE] = force + g[out::TIRE_FORCE];
         y
-    }
-
-    /// A bound on every |x_i|, |u_j| and |u̇_j| under which no output (nor
-    /// any partial sum of one) can overflow: 0 when even the constant term
-    /// is out of range.
-    pub fn finite_output_limit(&self) -> f64 {
-        let rows = (0..NY).map(|i| {
-            (0..NX).map(|j| self.c[(i, j)].abs()).sum::<f64>()
-                + (0..NU).map(|j| self.d[(i, j)].abs() + self.f[(i, j)].abs()).sum::<f64>()
-        });
-        // A NaN anywhere must win (f64::max would drop it).
-        let worst = |m: f64, v: f64| if v > m || v.is_nan() { v } else { m };
-        let gain = rows.fold(1.0, worst);
-        let constant = self.gy.iter().map(|g| g.abs()).fold(0.0, worst);
-        let limit = f64::MAX / 4.0 / gain;
-        if limit.is_finite() && constant <= f64::MAX / 4.0 { limit } else { 0.0 }
     }
 
     /// dy/dt = C ẋ + D u̇ + F ü, given u and its first two time derivatives.

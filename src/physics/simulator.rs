@@ -43,8 +43,6 @@ pub struct Simulator {
     params: Parameters,
     road: Road,
     modes: Vec<ModeData>,
-    /// The linear mode's [`StateSpace::finite_output_limit`].
-    linear_limit: f64,
 }
 
 /// What happened in a step.
@@ -57,7 +55,7 @@ pub struct StepReport {
 impl Simulator {
     /// A simulator for these parameters and this road.
     pub fn new(params: &Parameters, road: Road) -> Self {
-        let mut s = Self { params: *params, road, modes: Vec::with_capacity(Mode::COUNT), linear_limit: 0.0 };
+        let mut s = Self { params: *params, road, modes: Vec::with_capacity(Mode::COUNT) };
         s.rebuild();
         s
     }
@@ -86,7 +84,6 @@ impl Simulator {
                 ModeData { solver: Solver::for_model(ss), phasors }
             })
             .collect();
-        self.linear_limit = self.model(Mode::LINEAR).finite_output_limit();
     }
 
     /// New parameters: rebuild every mode.
@@ -119,12 +116,6 @@ impl Simulator {
     /// The linear model's solver (for the exact linear fast path and its cache).
     pub fn linear_solver(&mut self) -> &mut Solver {
         &mut self.modes[Mode::LINEAR.index()].solver
-    }
-
-    /// States and inputs of the linear model up to this magnitude give
-    /// finite outputs (see [`StateSpace::finite_output_limit`]).
-    pub fn linear_limit(&self) -> f64 {
-        self.linear_limit
     }
 
     /// The road as c0 + c1·t over all of (t0, t1), when nothing else needs
