@@ -32,7 +32,9 @@ pub struct QuarterCar {
     /// Every output by its slot in [`OUTPUT_SLOT`]: y, y_road, the ride
     /// metrics, computed together when first read (outputs are read after
     /// every step, often all of them).
-    published: [f64; N_PUBLISHED],
+    published: [f64; PUBLISHED_LEN],
+    /// The last list of outputs read.
+    plan: ReadPlan,
     /// `published[..NY]` (the outputs y) is current.
     y_valid: bool,
     /// `published[NY..]` (y_road and the metrics) is current.
@@ -183,6 +185,28 @@ const SLOT_ROAD: u8 = 9;
 const SLOT_METRIC: u8 = 10;
 const SLOT_LAST_METRIC: u8 = SLOT_METRIC + Metric::RmsTireLoad as u8;
 const N_PUBLISHED: usize = SLOT_LAST_METRIC as usize + 1;
+/// `published` padded to a power of two: a slot masked with
+/// `PUBLISHED_LEN − 1` is provably in range, so the copy of a planned read
+/// needs no bounds check per value (slots are < N_PUBLISHED anyway).
+const PUBLISHED_LEN: usize = N_PUBLISHED.next_power_of_two();
+
+/// The last list of output value references read, resolved to slots of
+/// `published`. Masters read the same list after every step; that read is
+/// then one comparison of the lists and a copy. A plan depends only on the
+/// value references, never on the model's state.
+#[derive(Clone, Debug)]
+struct ReadPlan {
+    /// 0: no plan.
+    len: usize,
+    vrs: [u32; PLAN_LEN],
+    slots: [u8; PLAN_LEN],
+}
+/// Longer lists are read without a plan.
+const PLAN_LEN: usize = 32;
+
+impl ReadPlan {
+    const NONE: Self = Self { len: 0, vrs: [0; PLAN_LEN], slots: [0; PLAN_LEN] };
+}
 const NO_OUTPUT: u8 = u8::MAX;
 
 #[inline]
@@ -301,7 +325,7 @@ impl QuarterCar {
 
     /// Every output, by slot.
     #[inline]
-    fn published(&mut self) -> &[f64; N_PUBLISHED] {
+    fn published(&mut self) -> &[f64; PUBLISHED_LEN] {
         if !self.y_valid {
             self.refresh_outputs();
         }
@@ -377,12 +401,26 @@ impl QuarterCar {
         if self.sim.road().is_none() { self.u[inp::Y_S] + 0.0 } else { self.road_now().0 }
     }
 
-    /// [`Model::get_reals`] past the first value that is not an output
-    /// (out of line: it would crowd the output loop's registers).
+    /// [`Model::get_reals`] of a list that is not the planned one: by
+    /// table lookup, and the plan for next time if every value is an output.
     #[inline(never)]
-    fn get_reals_one_by_one(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            *o = self.get_real(*vr).ok_or(*vr)?;
+    fn get_reals_and_plan(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
+        let mut plan = ReadPlan { len: vrs.len(), ..ReadPlan::NONE };
+        let mut planned = vrs.len() <= PLAN_LEN;
+        for (k, (vr, o)) in vrs.iter().zip(out.iter_mut()).enumerate() {
+            let slot = OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_OUTPUT);
+            if usize::from(slot) < N_PUBLISHED {
+                *o = self.published()[usize::from(slot)];
+                if planned {
+                    (plan.vrs[k], plan.slots[k]) = (*vr, slot);
+                }
+            } else {
+                planned = false;
+                *o = self.get_real(*vr).ok_or(*vr)?;
+            }
+        }
+        if planned {
+            self.plan = plan;
         }
         Ok(())
     }
@@ -440,7 +478,8 @@ impl Model for QuarterCar {
             t: 0.0,
             u: Input::new(start(RealVar::y_S), start(RealVar::F_A)),
             du: Input::zeros(),
-            published: [0.0; N_PUBLISHED],
+            published: [0.0; PUBLISHED_LEN],
+            plan: ReadPlan::NONE,
             y_valid: false,
             rest_valid: false,
             inv_static_load: per_static_load(1.0, params.static_tire_load()),
@@ -476,7 +515,7 @@ impl Model for QuarterCar {
         }
         let m = &s.metrics;
         let finite = s.x.iter().chain(&s.u).chain(&s.du).chain([&s.t, &s.metrics_start, &m.time, &m.a_w_last]);
-        let finite = finite.chain(&m.integrals).chain(&m.wk_sections).chain([&m.last.a_body, &m.last.travel]);
+        let finite = finite.chain(&m.integrals).chain(&m.wk_state.0).chain([&m.last.a_body, &m.last.travel]);
         if !finite.chain([&m.last.tire_force]).all(|v| v.is_finite()) {
             return Err(invalid("non-finite state, input, time or ride metric".into()));
         }
@@ -526,20 +565,20 @@ impl Model for QuarterCar {
 
     #[inline]
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
-        // The outputs, read after every step, by two table loads each (all
-        // computed up front); the rest through get_real.
+        // The outputs, read after every step (all computed up front), most
+        // often as the same list each time: then by the plan.
         if vrs.is_empty() {
             return Ok(());
         }
         self.published();
-        for (k, (vr, o)) in vrs.iter().zip(out.iter_mut()).enumerate() {
-            let slot = usize::from(OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_OUTPUT));
-            if slot >= N_PUBLISHED {
-                return self.get_reals_one_by_one(&vrs[k..], &mut out[k..]);
+        let n = vrs.len();
+        if n == self.plan.len && vrs == &self.plan.vrs[..n] {
+            for (o, slot) in out.iter_mut().zip(&self.plan.slots[..n]) {
+                *o = self.published[usize::from(*slot) & (PUBLISHED_LEN - 1)];
             }
-            *o = self.published[slot];
+            return Ok(());
         }
-        Ok(())
+        self.get_reals_and_plan(vrs, out)
     }
 
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {

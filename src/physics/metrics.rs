@@ -145,16 +145,27 @@ impl Default for WkFilter {
 }
 
 /// The parallel Wk sections discretized exactly for a first-order-hold
-/// input over h: per section Φ (row-major 2×2) and the responses to the
-/// input value (g0) and to its slope (g1).
+/// input over h, as structure of arrays over the four sections (lane k is
+/// section k), so one step is a few vector operations: per section
+/// z⁺ = zz·z + zd·z' + gz0·a0 + gz1·s and z'⁺ = dz·z + dd·z' + gd0·a0 + gd1·s
+/// for the input a0 at the start with slope s.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
 struct WkStep {
+    zz: [f64; NS],
+    zd: [f64; NS],
+    gz0: [f64; NS],
+    gz1: [f64; NS],
+    dz: [f64; NS],
+    dd: [f64; NS],
+    gd0: [f64; NS],
+    gd1: [f64; NS],
+    /// The output row: a_w = Σ β·z + α·z'.
+    beta: [f64; NS],
+    alpha: [f64; NS],
     h: f64,
     /// 1/h: the input's slope over the step the sections are discretized for.
     inv_h: f64,
-    phi: [[f64; 4]; NS],
-    g0: [[f64; 2]; NS],
-    g1: [[f64; 2]; NS],
 }
 
 impl WkStep {
@@ -162,7 +173,9 @@ impl WkStep {
     #[cold]
     #[inline(never)]
     fn new(f: &WkFilter, h: f64) -> Option<Self> {
-        let mut step = Self { h, inv_h: 1.0 / h, phi: [[0.0; 4]; NS], g0: [[0.0; 2]; NS], g1: [[0.0; 2]; NS] };
+        let z = [0.0; NS];
+        let mut step =
+            Self { zz: z, zd: z, gz0: z, gz1: z, dz: z, dd: z, gd0: z, gd1: z, beta: z, alpha: z, h, inv_h: 1.0 / h };
         for (k, sec) in f.sections.iter().enumerate() {
             // exp of [[A h, b h, 0], [0, 0, h], [0, 0, 0]] with A = [[0, 1], [−a0, −a1]], b = [0, 1].
             let mut m = SMatrix::<f64, 4, 4>::zeros();
@@ -175,38 +188,41 @@ impl WkStep {
                 return None;
             }
             let e = m.exp();
-            step.phi[k] = [e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]];
-            step.g0[k] = [e[(0, 2)], e[(1, 2)]];
+            (step.zz[k], step.zd[k], step.dz[k], step.dd[k]) = (e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]);
+            (step.gz0[k], step.gd0[k]) = (e[(0, 2)], e[(1, 2)]);
             // Input u0 + s·t: the last column is the response to a unit slope s.
-            step.g1[k] = [e[(0, 3)], e[(1, 3)]];
+            (step.gz1[k], step.gd1[k]) = (e[(0, 3)], e[(1, 3)]);
+            (step.beta[k], step.alpha[k]) = (sec.beta, sec.alpha);
         }
         Some(step)
     }
 
-    /// The section states after the step, for input a0 at its start
-    /// changing with `slope`.
-    #[inline]
-    fn advance(&self, w: &[f64; NW], a0: f64, slope: f64) -> [f64; NW] {
+    /// The filter state after the step, for input a0 at its start changing
+    /// with `slope`.
+    #[inline(always)]
+    fn advance(&self, w: &WkState, a0: f64, slope: f64) -> WkState {
+        let (z, dz) = (&w.0[..NS], &w.0[NS..]);
         let mut out = [0.0; NW];
         for k in 0..NS {
-            let (z, dz) = (w[2 * k], w[2 * k + 1]);
-            let (p, g0, g1) = (&self.phi[k], &self.g0[k], &self.g1[k]);
-            out[2 * k] = (p[0] * z + p[1] * dz) + (g0[0] * a0 + g1[0] * slope);
-            out[2 * k + 1] = (p[2] * z + p[3] * dz) + (g0[1] * a0 + g1[1] * slope);
+            out[k] = (self.zz[k] * z[k] + self.zd[k] * dz[k]) + (self.gz0[k] * a0 + self.gz1[k] * slope);
+            out[NS + k] = (self.dz[k] * z[k] + self.dd[k] * dz[k]) + (self.gd0[k] * a0 + self.gd1[k] * slope);
         }
-        out
+        WkState(out)
+    }
+
+    /// The weighted acceleration of a filter state.
+    #[inline(always)]
+    fn output(&self, w: &WkState) -> f64 {
+        let t = |k: usize| self.beta[k] * w.0[k] + self.alpha[k] * w.0[NS + k];
+        (t(0) + t(2)) + (t(1) + t(3))
     }
 }
 
-impl WkFilter {
-    /// The weighted output of the parallel sections' states.
-    #[inline]
-    pub fn output(&self, w: &[f64; NW]) -> f64 {
-        let s = &self.sections;
-        (s[0].beta * w[0] + s[0].alpha * w[1] + s[1].beta * w[2] + s[1].alpha * w[3])
-            + (s[2].beta * w[4] + s[2].alpha * w[5] + s[3].beta * w[6] + s[3].alpha * w[7])
-    }
-}
+/// The Wk filter state: z of the four parallel sections, then their z'.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[repr(C, align(32))]
+#[serde(transparent)]
+pub struct WkState(pub [f64; NW]);
 
 /// A tyre-load metric relative to the static load (0 without one).
 pub fn per_static_load(v: f64, static_load: f64) -> f64 {
@@ -237,9 +253,9 @@ pub struct RideMetrics {
     pub time: f64,
     /// ∫ a_A², ∫ a_w², ∫ travel², ∫ F_dyn² so far.
     pub integrals: [f64; 4],
-    /// Wk filter state: [z, z'] of each parallel section (renamed from the
-    /// cascade's `filter`, so a state saved by an older build is refused).
-    pub wk_sections: [f64; NW],
+    /// Wk filter state (renamed with each change of layout, from `filter`
+    /// and `wk_sections`, so a state saved by an older build is refused).
+    pub wk_state: WkState,
     /// The last sample (start of the next interval).
     pub last: Sample,
     /// The weighted acceleration at the last sample.
@@ -305,8 +321,8 @@ impl RideMetrics {
         // rounding), so the input reaches next.a_body at its end.
         let slope = (next.a_body - a0) * step.inv_h;
         // Subnormal filter states (a long rest) would make every step ~50× slower.
-        let w1 = step.advance(&self.wk_sections, a0, slope).map(flush_subnormal);
-        let aw1 = filter.output(&w1);
+        let w1 = WkState(step.advance(&self.wk_state, a0, slope).0.map(flush_subnormal));
+        let aw1 = step.output(&w1);
         let trap = |a: f64, b: f64| 0.5 * h * (a * a + b * b);
         let integrals = [
             self.integrals[0] + trap(a0, next.a_body),
@@ -318,14 +334,14 @@ impl RideMetrics {
         // finite terms also refuses: such values are far outside any use).
         // Summed as a tree: a serial chain of 13 additions would hold up
         // every step by its latency.
-        let w = &w1;
+        let w = &w1.0;
         let states = ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]));
         let sums = (integrals[0] + integrals[1]) + (integrals[2] + integrals[3]);
         if !((states + sums) + aw1).is_finite() {
             return false;
         }
         self.integrals = integrals;
-        self.wk_sections = w1;
+        self.wk_state = w1;
         self.a_w_last = aw1;
         self.time += h;
         self.last = next;
@@ -377,10 +393,10 @@ impl RideMetrics {
     /// The rate of the weighted acceleration at the last sample: per
     /// section d/dt (β z + α z') = β z' + α (a_A − a0 z − a1 z').
     pub fn weighted_rate(&self, filter: &WkFilter) -> f64 {
-        let w = &self.wk_sections;
+        let w = &self.wk_state.0;
         let a = self.last.a_body;
         filter.sections.iter().enumerate().fold(0.0, |rate, (k, s)| {
-            let (z, dz) = (w[2 * k], w[2 * k + 1]);
+            let (z, dz) = (w[k], w[NS + k]);
             rate + s.beta * dz + s.alpha * (a - s.a0 * z - s.a1 * dz)
         })
     }
