@@ -293,22 +293,20 @@ impl<M: Model> Instance<M> {
         if !t.is_finite() || (t - self.time).abs() > tol {
             return Err(format!("currentCommunicationPoint = {t} is not the instance's time {}", self.time));
         }
-        if let Some(stop) = self.stop_time {
-            // fmpy treats points within 1e-9 relative of stopTime as stopTime.
-            if t + h > stop + 1e-9 * stop.abs().max(1.0) {
-                let rest = stop - t;
-                if rest > 0.0 {
-                    self.model.do_step(t, rest, &self.logger)?;
-                }
-                self.time = stop;
-                self.state = State::StepFailed;
-                self.logger.log_with(fmi2Status::fmi2Discard, || {
-                    format!("fmi2DoStep: a step of {h} from t = {t} would pass stopTime = {stop}; stepped to stopTime")
-                });
-                return Ok(fmi2Status::fmi2Discard);
-            }
+        // fmpy treats points within 1e-9 relative of stopTime as stopTime.
+        let past_stop = self.stop_time.filter(|stop| t + h > stop + 1e-9 * stop.abs().max(1.0));
+        let h_taken = past_stop.map_or(h, |stop| stop - t);
+        if h_taken > 0.0 {
+            self.model.do_step(t, h_taken, &self.logger)?;
         }
-        self.model.do_step(t, h, &self.logger)?;
+        if let Some(stop) = past_stop {
+            self.time = stop;
+            self.state = State::StepFailed;
+            self.logger.log_with(fmi2Status::fmi2Discard, || {
+                format!("fmi2DoStep: a step of {h} from t = {t} would pass stopTime = {stop}; stepped to stopTime")
+            });
+            return Ok(fmi2Status::fmi2Discard);
+        }
         self.time = t + h;
         Ok(fmi2Status::fmi2OK)
     }

@@ -42,7 +42,9 @@ struct ModeData {
 pub struct Simulator {
     params: Parameters,
     road: Road,
-    modes: Vec<ModeData>,
+    modes: [ModeData; Mode::COUNT],
+    /// No profile and no nonlinearity: the plain linear step applies.
+    linear: bool,
 }
 
 /// What happened in a step.
@@ -55,35 +57,36 @@ pub struct StepReport {
 impl Simulator {
     /// A simulator for these parameters and this road.
     pub fn new(params: &Parameters, road: Road) -> Self {
-        let mut s = Self { params: *params, road, modes: Vec::with_capacity(Mode::COUNT) };
-        s.rebuild();
-        s
+        let modes = Self::build(params, &road);
+        Self { params: *params, linear: road.is_none() && !params.is_nonlinear(), road, modes }
     }
 
     fn rebuild(&mut self) {
-        let p = self.params;
-        let sines: Vec<_> = self.road.sinusoids().to_vec();
-        self.modes = (0..Mode::COUNT)
-            .map(|i| {
-                let ss = StateSpace::for_mode(&p, Mode::from_index(i));
-                let phasors = sines
-                    .iter()
-                    .map(|s| {
-                        let jw = Complex::new(0.0, s.omega);
-                        let m = SMatrix::<Complex<f64>, NX, NX>::from_fn(|r, c| {
-                            let diag = if r == c { jw } else { Complex::new(0.0, 0.0) };
-                            diag - Complex::new(ss.a[(r, c)], 0.0)
-                        });
-                        let rhs =
-                            CVec::from_fn(|r, _| Complex::new(ss.b[(r, inp::Y_S)], 0.0) + jw * ss.e[(r, inp::Y_S)]);
-                        // iω is never an eigenvalue: every mode's A is damped or, in the
-                        // air, has only the rigid-body eigenvalue 0, and ω > 0.
-                        m.lu().solve(&rhs).unwrap_or_else(CVec::zeros) * Complex::new(s.amp, 0.0)
-                    })
-                    .collect();
-                ModeData { solver: Solver::for_model(ss), phasors }
-            })
-            .collect();
+        self.modes = Self::build(&self.params, &self.road);
+        self.linear = self.road.is_none() && !self.params.is_nonlinear();
+    }
+
+    /// Every mode's model, solver and road phasors.
+    fn build(p: &Parameters, road: &Road) -> [ModeData; Mode::COUNT] {
+        let sines = road.sinusoids();
+        std::array::from_fn(|i| {
+            let ss = StateSpace::for_mode(p, Mode::from_index(i));
+            let phasors = sines
+                .iter()
+                .map(|s| {
+                    let jw = Complex::new(0.0, s.omega);
+                    let m = SMatrix::<Complex<f64>, NX, NX>::from_fn(|r, c| {
+                        let diag = if r == c { jw } else { Complex::new(0.0, 0.0) };
+                        diag - Complex::new(ss.a[(r, c)], 0.0)
+                    });
+                    let rhs = CVec::from_fn(|r, _| Complex::new(ss.b[(r, inp::Y_S)], 0.0) + jw * ss.e[(r, inp::Y_S)]);
+                    // iω is never an eigenvalue: every mode's A is damped or, in the
+                    // air, has only the rigid-body eigenvalue 0, and ω > 0.
+                    m.lu().solve(&rhs).unwrap_or_else(CVec::zeros) * Complex::new(s.amp, 0.0)
+                })
+                .collect();
+            ModeData { solver: Solver::for_model(ss), phasors }
+        })
     }
 
     /// New parameters: rebuild every mode.
@@ -131,8 +134,9 @@ impl Simulator {
     }
 
     /// Whether the plain linear step applies (no profile, no nonlinearity).
+    #[inline]
     pub fn is_linear(&self) -> bool {
-        self.road.is_none() && !self.params.is_nonlinear()
+        self.linear
     }
 
     /// The total road input [y_road, F_A] and its slope at time t, for external

@@ -45,8 +45,10 @@ pub fn canonical_step(h: f64, t: f64) -> f64 {
     if hc > 0.0 { hc } else { h }
 }
 
-/// [`canonical_step`] remembered for the last h and binade of max(|t|, h),
-/// which is all it depends on: a repeated step size skips the rounding.
+/// [`canonical_step`] remembered for the last h and binade of t: it
+/// depends only on h and the binade of max(|t|, h), which those two fix. A
+/// repeated step size skips the rounding. (The default entry, h = 0 in
+/// binade 0, is what canonical_step gives for it: 0.)
 #[derive(Clone, Copy, Debug, Default)]
 pub struct CanonicalStep {
     key: (u64, u64),
@@ -57,8 +59,12 @@ impl CanonicalStep {
     /// `canonical_step(h, t)`.
     #[inline]
     pub fn of(&mut self, h: f64, t: f64) -> f64 {
-        let key = (h.to_bits(), t.abs().max(h).to_bits() >> 52);
-        if key != self.key || self.hc == 0.0 {
+        let key = (h.to_bits(), (t.to_bits() >> 52) & 0x7FF);
+        // Infinite and NaN t share that exponent but not the result.
+        if key.1 == 0x7FF {
+            return canonical_step(h, t);
+        }
+        if key != self.key {
             *self = Self { key, hc: canonical_step(h, t) };
         }
         self.hc
@@ -158,11 +164,15 @@ impl Discretization {
     pub fn step(&self, x: &State, u: &Input) -> State {
         // Written out: nalgebra's generic product is not inlined here, and
         // this runs on every step.
-        let (p, g) = (&self.phi_minus_i, &self.gamma);
-        State::from_fn(|i, _| {
-            let px = p[(i, 0)] * x[0] + p[(i, 1)] * x[1] + p[(i, 2)] * x[2] + p[(i, 3)] * x[3];
-            x[i] + (px + (g[(i, 0)] * u[0] + g[(i, 1)] * u[1]))
-        })
+        // Over the columns of the column-major matrices, so the four rows
+        // run side by side in vector registers.
+        let (p, g) = (self.phi_minus_i.as_slice(), self.gamma.as_slice());
+        let mut next = [0.0; NX];
+        for i in 0..NX {
+            let px = p[i] * x[0] + p[NX + i] * x[1] + p[2 * NX + i] * x[2] + p[3 * NX + i] * x[3];
+            next[i] = x[i] + (px + (g[i] * u[0] + g[NX + i] * u[1]));
+        }
+        State::from(next)
     }
 
     /// x(t+h) for inputs u + u̇·s over the step, with the mode's constant term.
@@ -380,6 +390,17 @@ mod tests {
             let h = if k % 7 == 0 { 2.5e-4 } else { ((k + 1) as f64 * 1e-3) - (k as f64 * 1e-3) };
             assert_eq!(memo.of(h, t).to_bits(), canonical_step(h, t).to_bits(), "h = {h:e}, t = {t}");
             t += h;
+        }
+        // Step sizes above t, negative and tiny times, zero: every pair, and
+        // each pair after every other (a hit must never cross a binade).
+        let times = [0.0, -0.0, 5e-324, 1e-300, 0.7, 0.9, -0.8, -3.0, 1e6, 1.5e6, f64::INFINITY, f64::NAN];
+        let steps = [1e-3, 0.6, 0.75, 2.0, 3.0, 1e3, 1e-12, 0.0];
+        for (t1, h1) in times.iter().flat_map(|t| steps.iter().map(move |h| (*t, *h))) {
+            for (t2, h2) in times.iter().flat_map(|t| steps.iter().map(move |h| (*t, *h))) {
+                for (t, h) in [(t1, h1), (t2, h2)] {
+                    assert_eq!(memo.of(h, t).to_bits(), canonical_step(h, t).to_bits(), "h = {h:e}, t = {t:e}");
+                }
+            }
         }
     }
 
