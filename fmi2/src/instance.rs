@@ -284,13 +284,15 @@ impl<M: Model> Instance<M> {
     /// stopTime and returns fmi2Discard: fmi2LastSuccessfulTime is then
     /// stopTime and fmi2Terminated is true, so the master ends cleanly there.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<fmi2Status, String> {
-        if !(h.is_finite() && h > 0.0) {
+        // Two comparisons (NaN fails both): finite and > 0.
+        if !(h > 0.0 && h < f64::INFINITY) {
             return Err(format!("communicationStepSize = {h} must be finite and > 0"));
         }
         // The instance adopts the master's t every step, so only rounding of
         // one addition can separate the two clocks: 1e-12 relative is ample.
-        let tol = 1e-12 * self.time.abs().max(1.0);
-        if !t.is_finite() || (t - self.time).abs() > tol {
+        // A NaN or infinite t fails the comparison too.
+        let on_time = (t - self.time).abs() <= 1e-12 * self.time.abs().max(1.0);
+        if !on_time {
             return Err(format!("currentCommunicationPoint = {t} is not the instance's time {}", self.time));
         }
         // fmpy treats points within 1e-9 relative of stopTime as stopTime.

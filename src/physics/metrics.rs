@@ -332,12 +332,10 @@ impl RideMetrics {
         ];
         // One sum is finite only if every term is (an overflowing sum of
         // finite terms also refuses: such values are far outside any use).
-        // Summed as a tree: a serial chain of 13 additions would hold up
-        // every step by its latency.
-        let w = &w1.0;
-        let states = ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]));
-        let sums = (integrals[0] + integrals[1]) + (integrals[2] + integrals[3]);
-        if !((states + sums) + aw1).is_finite() {
+        // The integrals suffice: ∫a_w² holds a_w, and a_w holds every filter
+        // state with a nonzero weight (tested), so a non-finite state makes
+        // it non-finite too.
+        if !((integrals[0] + integrals[1]) + (integrals[2] + integrals[3])).is_finite() {
             return false;
         }
         self.integrals = integrals;
@@ -446,6 +444,29 @@ mod tests {
         });
         let x = m.lu().solve(&f.b.map(|v| Complex::new(v, 0.0))).unwrap();
         (f.c.map(|v| Complex::new(v, 0.0)) * x)[(0, 0)]
+    }
+
+    #[test]
+    fn every_filter_state_has_a_finite_nonzero_weight_in_a_w() {
+        // The finiteness check of a step relies on it (see add_step).
+        let step = WkStep::new(&WkFilter::new(), 1e-3).unwrap();
+        for k in 0..NS {
+            for w in [step.beta[k], step.alpha[k]] {
+                assert!(w.is_finite() && w != 0.0, "section {k}: weight {w}");
+            }
+        }
+        // So an infinite state, or one so large that a_w² overflows, is refused.
+        let f = WkFilter::new();
+        for k in 0..NW {
+            for v in [f64::INFINITY, f64::NAN, 1e300] {
+                let mut m = RideMetrics::start(Sample::default());
+                m.wk_state.0[k] = v;
+                let data = |m: &RideMetrics| format!("{:?}", (m.time, m.integrals, m.wk_state, m.last, m.a_w_last));
+                let before = data(&m);
+                assert!(!m.add(&f, 1e-3, 0.0, Sample::default()), "state {k} = {v}");
+                assert_eq!(data(&m), before, "a refused step changes nothing");
+            }
+        }
     }
 
     #[test]
