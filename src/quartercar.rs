@@ -200,15 +200,12 @@ struct ReadPlan {
     len: usize,
     vrs: [u32; PLAN_LEN],
     slots: [u8; PLAN_LEN],
-    /// `Some(first)` when the slots are first, first + 1, …: then the read
-    /// is one copy (all outputs in XML order are such a run).
-    run: Option<usize>,
 }
 /// Longer lists are read without a plan.
 const PLAN_LEN: usize = 32;
 
 impl ReadPlan {
-    const NONE: Self = Self { len: 0, vrs: [0; PLAN_LEN], slots: [0; PLAN_LEN], run: None };
+    const NONE: Self = Self { len: 0, vrs: [0; PLAN_LEN], slots: [0; PLAN_LEN] };
 }
 const NO_OUTPUT: u8 = u8::MAX;
 
@@ -423,9 +420,6 @@ impl QuarterCar {
             }
         }
         if planned {
-            let first = plan.slots[0];
-            let consecutive = plan.slots[..plan.len].iter().zip(first..).all(|(s, expected)| *s == expected);
-            plan.run = consecutive.then_some(usize::from(first));
             self.plan = plan;
         }
         Ok(())
@@ -579,13 +573,12 @@ impl Model for QuarterCar {
         self.published();
         let n = vrs.len();
         if n == self.plan.len && vrs == &self.plan.vrs[..n] {
-            if let Some(first) = self.plan.run {
-                let n = n.min(out.len());
-                out[..n].copy_from_slice(&self.published[first..first + n]);
-            } else {
-                for (o, slot) in out.iter_mut().zip(&self.plan.slots[..n]) {
-                    *o = self.published[usize::from(*slot) & (PUBLISHED_LEN - 1)];
-                }
+            // Value by value, never as one block copy: the values were just
+            // stored one or two at a time, and a wider load of several
+            // in-flight stores cannot be forwarded from them (a memcpy here
+            // made the whole step line 45 % slower).
+            for (o, slot) in out.iter_mut().zip(&self.plan.slots[..n]) {
+                *o = self.published[usize::from(*slot) & (PUBLISHED_LEN - 1)];
             }
             return Ok(());
         }

@@ -42,7 +42,7 @@ struct ModeData {
 pub struct Simulator {
     params: Parameters,
     road: Road,
-    modes: [ModeData; Mode::COUNT],
+    modes: Box<[ModeData; Mode::COUNT]>,
     /// No profile and no nonlinearity: the plain linear step applies.
     linear: bool,
 }
@@ -67,9 +67,9 @@ impl Simulator {
     }
 
     /// Every mode's model, solver and road phasors.
-    fn build(p: &Parameters, road: &Road) -> [ModeData; Mode::COUNT] {
+    fn build(p: &Parameters, road: &Road) -> Box<[ModeData; Mode::COUNT]> {
         let sines = road.sinusoids();
-        std::array::from_fn(|i| {
+        Box::new(std::array::from_fn(|i| {
             let ss = StateSpace::for_mode(p, Mode::from_index(i));
             let phasors = sines
                 .iter()
@@ -86,7 +86,7 @@ impl Simulator {
                 })
                 .collect();
             ModeData { solver: Solver::for_model(ss), phasors }
-        })
+        }))
     }
 
     /// New parameters: rebuild every mode.
