@@ -601,17 +601,18 @@ impl Model for QuarterCar {
 
     #[inline]
     fn set_inputs(&mut self, vrs: &[u32], values: &[f64]) -> bool {
-        // Into a copy: one refused value leaves u as it was.
-        let mut u = self.u;
+        // All checked before any is set: one refused value changes nothing.
         for (vr, v) in vrs.iter().zip(values) {
             let slot = usize::from(INPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_INPUT));
             let Some(&(lo, hi)) = INPUT_RANGE.get(slot) else { return false };
             if !(v.is_finite() && *v >= lo && *v <= hi) {
                 return false;
             }
-            u[slot] = *v;
         }
-        self.u = u;
+        for (vr, v) in vrs.iter().zip(values) {
+            let slot = usize::from(INPUT_SLOT[*vr as usize]);
+            self.u[slot] = *v;
+        }
         self.invalidate();
         true
     }
