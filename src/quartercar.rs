@@ -3,7 +3,7 @@
 
 use crate::fmi::{Logger, Model, Phase, no_variable, types::fmi2Status};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar};
-use crate::physics::metrics::{RideMetrics, Sample, WkFilter, flush_subnormal, per_static_load};
+use crate::physics::metrics::{RideMetrics, Sample, WkFilter, flush_states, flush_subnormal, per_static_load};
 use crate::physics::model::{NU, NX, NY, Stop, inp, out, st};
 use crate::physics::solver::CanonicalStep;
 use crate::physics::{Input, Mode, Output, Param, Parameters, Road, RoadParams, RoadType, Simulator, State};
@@ -929,8 +929,10 @@ impl QuarterCar {
         }
         let x = if du0 == Input::zeros() { disc.step(&self.x, &u0) } else { disc.step_ramp(&self.x, &u0, &du0) };
         // A long rest decays into subnormal numbers, which are physically 0
-        // and would make every later step ~50× slower.
-        let x = x.map(flush_subnormal);
+        // and would make every later step ~50× slower. (The trigger is a_A
+        // at the start of the step, as sampled by the metrics: part of the
+        // FMU state, so a restored state steps bit-identically.)
+        let x = State::from(flush_states(x.into(), self.metrics.last.a_body));
         let u = self.inputs_after(h);
         // The total input at t + h, where the outputs are read (at a road
         // breakpoint, the road after it, as everywhere).
@@ -987,6 +989,7 @@ impl QuarterCar {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::metrics::NEARLY_ZERO;
 
     #[test]
     fn the_output_slots_are_the_output_roles() {
@@ -1033,6 +1036,43 @@ mod tests {
             };
             assert!(ok, "{}", var.name());
         }
+    }
+
+    #[test]
+    fn a_long_rest_decays_without_subnormal_states() {
+        // After a disturbance the car and the Wk filter decay towards 0;
+        // subnormal entries (which slow every operation) must be flushed
+        // as they appear, although the flush test runs only once the
+        // signals are nearly zero.
+        let log = Logger::new(None, std::ptr::null_mut(), "rest", md::LOG_CATEGORIES, false);
+        let mut car = QuarterCar::new();
+        car.exit_initialization(&log).unwrap();
+        let (ys, fa) = (RealVar::y_S.vr(), RealVar::F_A.vr());
+        let h = 1e-3;
+        let mut nearly_zero_from = None;
+        for k in 0..2_000_000u32 {
+            let t = f64::from(k) * h;
+            match k {
+                0 => car.set_real(ys, 0.02),
+                100 => car.set_real(fa, 300.0),
+                200 => {
+                    car.set_real(ys, 0.0);
+                    car.set_real(fa, 0.0)
+                }
+                _ => {}
+            }
+            car.do_step(t, h, &log).unwrap();
+            let states = car.x.iter().chain(&car.metrics.wk_state.0);
+            if let Some(v) = states.clone().find(|v| v.is_subnormal()) {
+                panic!("step {k}: subnormal state {v:e}: x = {}, w = {:?}", car.x, car.metrics.wk_state);
+            }
+            if nearly_zero_from.is_none() && car.metrics.last.a_body.abs() < NEARLY_ZERO {
+                nearly_zero_from = Some(k);
+            }
+        }
+        // The run reaches the regime where the flush test runs.
+        assert!(nearly_zero_from.is_some_and(|k| k < 1_900_000), "{nearly_zero_from:?}, x = {}", car.x);
+        assert!(car.x.iter().all(|v| v.abs() < 1e-250), "x = {}", car.x);
     }
 
     #[test]

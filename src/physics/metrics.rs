@@ -235,6 +235,19 @@ pub fn flush_subnormal(v: f64) -> f64 {
     if v.abs() < f64::MIN_POSITIVE { 0.0 } else { v }
 }
 
+/// Below this a signal is physically zero, and the states behind it decay
+/// towards the subnormal range: [`flush_states`] is then due.
+pub const NEARLY_ZERO: f64 = 1e-200;
+
+/// The states with subnormal entries set to 0, when `signal` (an output of
+/// them, from the step before) is [`NEARLY_ZERO`]: a decaying state nears
+/// the subnormal range only with its outputs, so the per-entry test runs
+/// only then and not on every step.
+#[inline(always)]
+pub fn flush_states<const N: usize>(states: [f64; N], signal: f64) -> [f64; N] {
+    if signal.abs() < NEARLY_ZERO { states.map(flush_subnormal) } else { states }
+}
+
 /// The signals sampled at one communication point.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
@@ -321,7 +334,7 @@ impl RideMetrics {
         // rounding), so the input reaches next.a_body at its end.
         let slope = (next.a_body - a0) * step.inv_h;
         // Subnormal filter states (a long rest) would make every step ~50× slower.
-        let w1 = WkState(step.advance(&self.wk_state, a0, slope).0.map(flush_subnormal));
+        let w1 = WkState(flush_states(step.advance(&self.wk_state, a0, slope).0, aw0));
         let aw1 = step.output(&w1);
         let trap = |a: f64, b: f64| 0.5 * h * (a * a + b * b);
         let integrals = [
