@@ -244,6 +244,12 @@ impl StateSpace {
     /// force rows are the dense products. Read after every step.
     #[inline(always)]
     pub fn output(&self, x: &State, u: &Input, du: &Input) -> Output {
+        self.output_for(x, u, du, *du == Input::zeros())
+    }
+
+    /// [`Self::output`] with `held` = (u̇ == 0) already known.
+    #[inline(always)]
+    pub fn output_for(&self, x: &State, u: &Input, du: &Input, held: bool) -> Output {
         let (c, d, f, g) = (&self.c, &self.d, &self.f, &self.gy);
         let row = |i: usize| {
             let cx = c[(i, 0)] * x[0] + c[(i, 1)] * x[1] + c[(i, 2)] * x[2] + c[(i, 3)] * x[3];
@@ -251,7 +257,7 @@ impl StateSpace {
         };
         let (mut a_a, mut a_r, mut force) = (row(out::A_A), row(out::A_R), row(out::TIRE_FORCE));
         // Held inputs: no F u̇ terms (they would be ±0 and could turn a −0 into +0).
-        if *du != Input::zeros() {
+        if !held {
             let rate = |i: usize| f[(i, 0)] * du[0] + f[(i, 1)] * du[1];
             (a_a, a_r, force) = (a_a + rate(out::A_A), a_r + rate(out::A_R), force + rate(out::TIRE_FORCE));
         }
