@@ -131,7 +131,9 @@ def native_estimate(calls, native):
     # with h computed the same way, where measured.
     per_call = {
         "fmi2DoStep": native.get("do_step_master_h_ns", native["do_step_ns"]),
-        "fmi2GetReal": get_after_step - native["do_step_ns"],
+        # Two medians' difference can come out below zero on a noisy machine;
+        # a read costs at least a repeated read without a step in between.
+        "fmi2GetReal": max(get_after_step - native["do_step_ns"], native.get("get_real_again_ns", 0.0)),
         "fmi2SetReal": native["set_real_ns"],
     }
     if "get_boolean_all_ns" in native:
