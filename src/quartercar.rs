@@ -518,9 +518,13 @@ impl Model for QuarterCar {
         }
         let m = &s.metrics;
         let finite = s.x.iter().chain(&s.u).chain(&s.du).chain([&s.t, &s.metrics_start, &m.time, &m.a_w_last]);
-        let finite = finite.chain(&m.integrals).chain(&m.wk_state.0).chain([&m.last.a_body, &m.last.travel]);
-        if !finite.chain([&m.last.tire_force]).all(|v| v.is_finite()) {
+        let finite = finite.chain(&m.integrals).chain(&m.wk_shifted.0).chain([&m.last.a_body, &m.last.travel]);
+        if !finite.chain([&m.last.tire_force, &m.wk_shift_h]).all(|v| v.is_finite()) {
             return Err(invalid("non-finite state, input, time or ride metric".into()));
+        }
+        // The filter's shift must be a step size the filter can be discretized for.
+        if m.wk_shift_h < 0.0 || m.filter_state(&WkFilter::new()).is_none() {
+            return Err(invalid(format!("Wk filter shift for h = {} is impossible", m.wk_shift_h)));
         }
         // A mode the parameters cannot reach would be stepped by the wrong model.
         if (!s.params.tire_lift_off && !s.mode.contact) || (s.params.travel_limit <= 0.0 && s.mode.stop != Stop::Free) {
@@ -1069,9 +1073,9 @@ mod tests {
                 _ => {}
             }
             car.do_step(t, h, &log).unwrap();
-            let states = car.x.iter().chain(&car.metrics.wk_state.0);
+            let states = car.x.iter().chain(&car.metrics.wk_shifted.0);
             if let Some(v) = states.clone().find(|v| v.is_subnormal()) {
-                panic!("step {k}: subnormal state {v:e}: x = {}, w = {:?}", car.x, car.metrics.wk_state);
+                panic!("step {k}: subnormal state {v:e}: x = {}, v = {:?}", car.x, car.metrics.wk_shifted);
             }
             if nearly_zero_from.is_none() && car.metrics.last.a_body.abs() < NEARLY_ZERO {
                 nearly_zero_from = Some(k);

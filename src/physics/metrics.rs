@@ -146,26 +146,31 @@ impl Default for WkFilter {
 
 /// The parallel Wk sections discretized exactly for a first-order-hold
 /// input over h, as structure of arrays over the four sections (lane k is
-/// section k), so one step is a few vector operations: per section
-/// z⁺ = zz·z + zd·z' + gz0·a0 + gz1·s and z'⁺ = dz·z + dd·z' + gd0·a0 + gd1·s
-/// for the input a0 at the start with slope s.
+/// section k), so one step is a few vector operations. With input a0 at
+/// the start and a1 at the end, per section w⁺ = Φ w + A a0 + B a1
+/// (A = g0 − g1/h, B = g1/h from the exponential). The metrics keep the
+/// shifted state v = w − B a instead: then v⁺ = Φ v + E a0 with
+/// E = A + Φ B, one input term less per state, and w = v + B a.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
 struct WkStep {
+    /// Φ of each section: [[zz, zd], [dz, dd]].
     zz: [f64; NS],
     zd: [f64; NS],
-    gz0: [f64; NS],
-    gz1: [f64; NS],
     dz: [f64; NS],
     dd: [f64; NS],
-    gd0: [f64; NS],
-    gd1: [f64; NS],
+    /// E = A + Φ B, the input term of the shifted state.
+    ez: [f64; NS],
+    ed: [f64; NS],
+    /// B = g1/h, the shift.
+    bz: [f64; NS],
+    bd: [f64; NS],
     /// The output row: a_w = Σ β·z + α·z'.
     beta: [f64; NS],
     alpha: [f64; NS],
+    /// The output of the shift: Σ β·bz + α·bd (a_w = output(v) + ob·a).
+    ob: f64,
     h: f64,
-    /// 1/h: the input's slope over the step the sections are discretized for.
-    inv_h: f64,
 }
 
 impl WkStep {
@@ -173,9 +178,14 @@ impl WkStep {
     #[cold]
     #[inline(never)]
     fn new(f: &WkFilter, h: f64) -> Option<Self> {
+        // A step so short that 1/h overflows (subnormal h) would give
+        // infinite 1/T in the RMS values and B = g1/h: refused.
+        if !(1.0 / h).is_finite() {
+            return None;
+        }
         let z = [0.0; NS];
         let mut step =
-            Self { zz: z, zd: z, gz0: z, gz1: z, dz: z, dd: z, gd0: z, gd1: z, beta: z, alpha: z, h, inv_h: 1.0 / h };
+            Self { zz: z, zd: z, dz: z, dd: z, ez: z, ed: z, bz: z, bd: z, beta: z, alpha: z, ob: 0.0, h };
         for (k, sec) in f.sections.iter().enumerate() {
             // exp of [[A h, b h, 0], [0, 0, h], [0, 0, 0]] with A = [[0, 1], [−a0, −a1]], b = [0, 1].
             let mut m = SMatrix::<f64, 4, 4>::zeros();
@@ -188,24 +198,38 @@ impl WkStep {
                 return None;
             }
             let e = m.exp();
-            (step.zz[k], step.zd[k], step.dz[k], step.dd[k]) = (e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]);
-            (step.gz0[k], step.gd0[k]) = (e[(0, 2)], e[(1, 2)]);
-            // Input u0 + s·t: the last column is the response to a unit slope s.
-            (step.gz1[k], step.gd1[k]) = (e[(0, 3)], e[(1, 3)]);
+            let (zz, zd, dz, dd) = (e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]);
+            // Input a0 + s·t: column 2 responds to a0, column 3 to the slope s = (a1 − a0)/h.
+            let (bz, bd) = (e[(0, 3)] / h, e[(1, 3)] / h);
+            let (az, ad) = (e[(0, 2)] - bz, e[(1, 2)] - bd);
+            (step.zz[k], step.zd[k], step.dz[k], step.dd[k]) = (zz, zd, dz, dd);
+            (step.bz[k], step.bd[k]) = (bz, bd);
+            (step.ez[k], step.ed[k]) = (az + (zz * bz + zd * bd), ad + (dz * bz + dd * bd));
             (step.beta[k], step.alpha[k]) = (sec.beta, sec.alpha);
         }
+        step.ob = (0..NS).map(|k| step.beta[k] * step.bz[k] + step.alpha[k] * step.bd[k]).sum();
         Some(step)
     }
 
-    /// The filter state after the step, for input a0 at its start changing
-    /// with `slope`.
+    /// The shifted state after the step, for input a0 at its start.
     #[inline(always)]
-    fn advance(&self, w: &WkState, a0: f64, slope: f64) -> WkState {
-        let (z, dz) = (&w.0[..NS], &w.0[NS..]);
+    fn advance_shifted(&self, v: &WkState, a0: f64) -> [f64; NW] {
+        let (z, dz) = (&v.0[..NS], &v.0[NS..]);
         let mut out = [0.0; NW];
         for k in 0..NS {
-            out[k] = (self.zz[k] * z[k] + self.zd[k] * dz[k]) + (self.gz0[k] * a0 + self.gz1[k] * slope);
-            out[NS + k] = (self.dz[k] * z[k] + self.dd[k] * dz[k]) + (self.gd0[k] * a0 + self.gd1[k] * slope);
+            out[k] = (self.zz[k] * z[k] + self.zd[k] * dz[k]) + self.ez[k] * a0;
+            out[NS + k] = (self.dz[k] * z[k] + self.dd[k] * dz[k]) + self.ed[k] * a0;
+        }
+        out
+    }
+
+    /// The state shifted by this step's B times `a`: w − B a (`sign` −1)
+    /// or back, v + B a (`sign` 1).
+    fn shift(&self, w: &WkState, a: f64, sign: f64) -> WkState {
+        let mut out = w.0;
+        for k in 0..NS {
+            out[k] += sign * self.bz[k] * a;
+            out[NS + k] += sign * self.bd[k] * a;
         }
         WkState(out)
     }
@@ -266,9 +290,14 @@ pub struct RideMetrics {
     pub time: f64,
     /// ∫ a_A², ∫ a_w², ∫ travel², ∫ F_dyn² so far.
     pub integrals: [f64; 4],
-    /// Wk filter state (renamed with each change of layout, from `filter`
-    /// and `wk_sections`, so a state saved by an older build is refused).
-    pub wk_state: WkState,
+    /// The Wk filter state shifted for the last step: v = w − B a_last with
+    /// the B of the step size `wk_shift_h` (renamed with each change of
+    /// layout, from `filter`, `wk_sections` and `wk_state`, so a state saved
+    /// by an older build is refused).
+    pub wk_shifted: WkState,
+    /// The canonical step size whose B shifts `wk_shifted`; 0: no shift
+    /// (the state itself, as at the start).
+    pub wk_shift_h: f64,
     /// The last sample (start of the next interval).
     pub last: Sample,
     /// The weighted acceleration at the last sample.
@@ -330,12 +359,21 @@ impl RideMetrics {
         };
         let Some(step) = &self.steps[slot] else { return false };
         let (a0, aw0) = (self.last.a_body, self.a_w_last);
-        // Over hc, the step the filter is discretized for (h up to clock
-        // rounding), so the input reaches next.a_body at its end.
-        let slope = (next.a_body - a0) * step.inv_h;
+        // The state is shifted by the last step's B; a new step size needs
+        // it shifted by its own (out of line: fmpy's h alternates between
+        // two canonical steps, a fixed h never does).
+        let v = if step.h.to_bits() == self.wk_shift_h.to_bits() {
+            self.wk_shifted
+        } else {
+            match self.reshifted(filter, step) {
+                Some(v) => v,
+                None => return false,
+            }
+        };
+        let Some(step) = &self.steps[slot] else { return false };
         // Subnormal filter states (a long rest) would make every step ~50× slower.
-        let w1 = WkState(flush_states(step.advance(&self.wk_state, a0, slope).0, aw0));
-        let aw1 = step.output(&w1);
+        let v1 = WkState(flush_states(step.advance_shifted(&v, a0), aw0));
+        let aw1 = step.output(&v1) + step.ob * next.a_body;
         let trap = |a: f64, b: f64| 0.5 * h * (a * a + b * b);
         let integrals = [
             self.integrals[0] + trap(a0, next.a_body),
@@ -352,11 +390,42 @@ impl RideMetrics {
             return false;
         }
         self.integrals = integrals;
-        self.wk_state = w1;
+        self.wk_shifted = v1;
+        self.wk_shift_h = step.h;
         self.a_w_last = aw1;
         self.time += h;
         self.last = next;
         true
+    }
+
+    /// The discretization for the step size the state is shifted by: from
+    /// the cache, else computed (after a restore); `None` for no shift.
+    fn shift_step(&self, filter: &WkFilter) -> Option<Option<WkStep>> {
+        if self.wk_shift_h == 0.0 {
+            return Some(None);
+        }
+        let cached = self.steps.iter().flatten().find(|s| s.h.to_bits() == self.wk_shift_h.to_bits());
+        match cached {
+            Some(s) => Some(Some(*s)),
+            None => WkStep::new(filter, self.wk_shift_h).map(Some),
+        }
+    }
+
+    /// The filter state itself, w = v + B a_last (`None` if the shift's
+    /// step size cannot be discretized, which a checked state rules out).
+    pub fn filter_state(&self, filter: &WkFilter) -> Option<WkState> {
+        Some(match self.shift_step(filter)? {
+            None => self.wk_shifted,
+            Some(s) => s.shift(&self.wk_shifted, self.last.a_body, 1.0),
+        })
+    }
+
+    /// The state shifted for `step` instead of the last step's size.
+    #[cold]
+    #[inline(never)]
+    fn reshifted(&self, filter: &WkFilter, step: &WkStep) -> Option<WkState> {
+        let w = self.filter_state(filter)?;
+        Some(step.shift(&w, self.last.a_body, -1.0))
     }
 
     /// The RMS of metric `i` (0 a_A, 1 a_w, 2 travel, 3 F_dyn) so far; 0
@@ -404,7 +473,8 @@ impl RideMetrics {
     /// The rate of the weighted acceleration at the last sample: per
     /// section d/dt (β z + α z') = β z' + α (a_A − a0 z − a1 z').
     pub fn weighted_rate(&self, filter: &WkFilter) -> f64 {
-        let w = &self.wk_state.0;
+        let Some(w) = self.filter_state(filter) else { return f64::NAN };
+        let w = &w.0;
         let a = self.last.a_body;
         filter.sections.iter().enumerate().fold(0.0, |rate, (k, s)| {
             let (z, dz) = (w[k], w[NS + k]);
@@ -473,8 +543,8 @@ mod tests {
         for k in 0..NW {
             for v in [f64::INFINITY, f64::NAN, 1e300] {
                 let mut m = RideMetrics::start(Sample::default());
-                m.wk_state.0[k] = v;
-                let data = |m: &RideMetrics| format!("{:?}", (m.time, m.integrals, m.wk_state, m.last, m.a_w_last));
+                m.wk_shifted.0[k] = v;
+                let data = |m: &RideMetrics| format!("{:?}", (m.time, m.integrals, m.wk_shifted, m.last, m.a_w_last));
                 let before = data(&m);
                 assert!(!m.add(&f, 1e-3, 0.0, Sample::default()), "state {k} = {v}");
                 assert_eq!(data(&m), before, "a refused step changes nothing");
@@ -495,39 +565,85 @@ mod tests {
         }
     }
 
-    #[test]
-    fn parallel_stepping_matches_the_cascade_stepped_exactly() {
-        // The same FOH input through the dense 8×8 cascade discretization
-        // (one 10×10 exponential) and through the metrics' parallel sections.
-        let f = WkFilter::new();
-        let h = 1e-3;
+    /// The dense 8×8 cascade discretized for h (one 10×10 exponential):
+    /// Φ, and the responses to the input value and to its slope.
+    fn cascade_step(f: &WkFilter, h: f64) -> (SMatrix<f64, NW, NW>, SVector<f64, NW>, SVector<f64, NW>) {
         let mut m = SMatrix::<f64, 10, 10>::zeros();
         m.fixed_view_mut::<NW, NW>(0, 0).copy_from(&(f.a * h));
         m.fixed_view_mut::<NW, 1>(0, NW).copy_from(&(f.b * h));
         m[(NW, NW + 1)] = h;
         let e = m.exp();
-        let (phi, g0, g1) = (
+        (
             e.fixed_view::<NW, NW>(0, 0).into_owned(),
             e.fixed_view::<NW, 1>(0, NW).into_owned(),
             e.fixed_view::<NW, 1>(0, NW + 1).into_owned(),
-        );
+        )
+    }
+
+    #[test]
+    fn parallel_stepping_matches_the_cascade_stepped_exactly() {
+        // The same FOH input through the dense cascade and through the
+        // metrics' shifted parallel sections: at a fixed h, with h changing
+        // every step (each change re-shifts the state), and across a
+        // serialized copy (which restores without the cached
+        // discretizations and must continue bit-identically).
+        let f = WkFilter::new();
         let signal = |t: f64| 2.0 * (2.0 * PI * 1.3 * t).sin() + 0.7 * (2.0 * PI * 9.0 * t * (1.0 + t)).cos() - 0.3;
         let sample = |t: f64| Sample { a_body: signal(t), travel: 0.0, tire_force: 0.0 };
-        let mut metrics = RideMetrics::start(sample(0.0));
-        let mut x = SVector::<f64, NW>::zeros();
-        let (mut worst, mut peak) = (0.0_f64, 0.0_f64);
-        for k in 1..=5000 {
-            let (t0, t1) = ((k - 1) as f64 * h, k as f64 * h);
-            x = phi * x + g0 * signal(t0) + g1 * ((signal(t1) - signal(t0)) / h);
-            assert!(metrics.add(&f, h, t0, sample(t1)));
-            let cascade = (f.c * x)[0];
-            worst = worst.max((metrics.a_w_last - cascade).abs());
-            peak = peak.max(cascade.abs());
+        let fixed = |_: usize| 1e-3;
+        let changing = |k: usize| [1e-3, 0.7e-3, 1e-3, 1.3e-3, 1.3e-3][k % 5];
+        for (case, h_of) in [("fixed h", &fixed as &dyn Fn(usize) -> f64), ("changing h", &changing)] {
+            let mut metrics = RideMetrics::start(sample(0.0));
+            let mut x = SVector::<f64, NW>::zeros();
+            let (mut worst, mut peak, mut t0) = (0.0_f64, 0.0_f64, 0.0);
+            let mut copy: Option<RideMetrics> = None;
+            for k in 1..=5000 {
+                let h = h_of(k);
+                let t1 = t0 + h;
+                let (phi, g0, g1) = cascade_step(&f, h);
+                x = phi * x + g0 * signal(t0) + g1 * ((signal(t1) - signal(t0)) / h);
+                assert!(metrics.add(&f, h, t0, sample(t1)));
+                let cascade = (f.c * x)[0];
+                worst = worst.max((metrics.a_w_last - cascade).abs());
+                peak = peak.max(cascade.abs());
+                if k == 2500 {
+                    let json = serde_json::to_string(&metrics).unwrap();
+                    let restored: RideMetrics = serde_json::from_str(&json).unwrap();
+                    assert_eq!(restored.weighted_rate(&f).to_bits(), metrics.weighted_rate(&f).to_bits(), "{case}");
+                    copy = Some(restored);
+                }
+                if let Some(c) = copy.as_mut().filter(|_| k > 2500) {
+                    assert!(c.add(&f, h, t0, sample(t1)));
+                    assert_eq!(c.a_w_last.to_bits(), metrics.a_w_last.to_bits(), "{case}, step {k}: restored copy");
+                }
+                t0 = t1;
+            }
+            assert!(peak > 0.5, "{case}: the test signal passes the filter: peak {peak}");
+            eprintln!("{case}: parallel vs cascade: worst {worst:e}, peak {peak}");
+            // Both are exact discretizations; they differ by rounding (measured 6e-13 of the peak).
+            assert!(worst <= 1e-11 * peak, "{case}: parallel vs cascade: {worst:e} (peak {peak})");
         }
-        assert!(peak > 0.5, "the test signal passes the filter: peak {peak}");
-        eprintln!("parallel vs cascade: worst {worst:e}, peak {peak}");
-        // Both are exact discretizations; they differ by rounding (measured 6e-13 of the peak).
-        assert!(worst <= 1e-11 * peak, "parallel vs cascade: {worst:e} (peak {peak})");
+    }
+
+    #[test]
+    fn the_weighted_rate_is_the_filters_own() {
+        // d a_w/dt from the unshifted state against central differences of
+        // the filter driven by a smooth signal.
+        let f = WkFilter::new();
+        let signal = |t: f64| (2.0 * PI * 2.0 * t).sin();
+        let h = 1e-4;
+        let mut m = RideMetrics::start(Sample { a_body: signal(0.0), ..Sample::default() });
+        let mut history = Vec::new();
+        for k in 0..20_000 {
+            let t = k as f64 * h;
+            assert!(m.add(&f, h, t, Sample { a_body: signal(t + h), ..Sample::default() }));
+            history.push((m.a_w_last, m.weighted_rate(&f)));
+        }
+        for k in [5_000, 12_345, 19_000] {
+            let fd = (history[k + 1].0 - history[k - 1].0) / (2.0 * h);
+            let rate = history[k].1;
+            assert!((rate - fd).abs() <= 1e-4 * rate.abs().max(1.0), "step {k}: {rate} vs {fd}");
+        }
     }
 
     #[test]
