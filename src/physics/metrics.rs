@@ -184,8 +184,7 @@ impl WkStep {
             return None;
         }
         let z = [0.0; NS];
-        let mut step =
-            Self { zz: z, zd: z, dz: z, dd: z, ez: z, ed: z, bz: z, bd: z, beta: z, alpha: z, ob: 0.0, h };
+        let mut step = Self { zz: z, zd: z, dz: z, dd: z, ez: z, ed: z, bz: z, bd: z, beta: z, alpha: z, ob: 0.0, h };
         for (k, sec) in f.sections.iter().enumerate() {
             // exp of [[A h, b h, 0], [0, 0, h], [0, 0, 0]] with A = [[0, 1], [−a0, −a1]], b = [0, 1].
             let mut m = SMatrix::<f64, 4, 4>::zeros();
@@ -221,17 +220,6 @@ impl WkStep {
             out[NS + k] = (self.dz[k] * z[k] + self.dd[k] * dz[k]) + self.ed[k] * a0;
         }
         out
-    }
-
-    /// The state shifted by this step's B times `a`: w − B a (`sign` −1)
-    /// or back, v + B a (`sign` 1).
-    fn shift(&self, w: &WkState, a: f64, sign: f64) -> WkState {
-        let mut out = w.0;
-        for k in 0..NS {
-            out[k] += sign * self.bz[k] * a;
-            out[NS + k] += sign * self.bd[k] * a;
-        }
-        WkState(out)
     }
 
     /// The weighted acceleration of a filter state.
@@ -398,34 +386,43 @@ impl RideMetrics {
         true
     }
 
-    /// The discretization for the step size the state is shifted by: from
-    /// the cache, else computed (after a restore); `None` for no shift.
-    fn shift_step(&self, filter: &WkFilter) -> Option<Option<WkStep>> {
+    /// The B the state is shifted by: from the cached discretization of
+    /// its step size, else computed (after a restore); 0 for no shift.
+    /// `None` if that step size cannot be discretized (a checked state
+    /// rules it out).
+    fn shift_b(&self, filter: &WkFilter) -> Option<([f64; NS], [f64; NS])> {
         if self.wk_shift_h == 0.0 {
-            return Some(None);
+            return Some(([0.0; NS], [0.0; NS]));
         }
-        let cached = self.steps.iter().flatten().find(|s| s.h.to_bits() == self.wk_shift_h.to_bits());
-        match cached {
-            Some(s) => Some(Some(*s)),
-            None => WkStep::new(filter, self.wk_shift_h).map(Some),
+        match self.steps.iter().flatten().find(|s| s.h.to_bits() == self.wk_shift_h.to_bits()) {
+            Some(s) => Some((s.bz, s.bd)),
+            None => WkStep::new(filter, self.wk_shift_h).map(|s| (s.bz, s.bd)),
         }
     }
 
-    /// The filter state itself, w = v + B a_last (`None` if the shift's
-    /// step size cannot be discretized, which a checked state rules out).
+    /// The filter state itself, w = v + B a_last.
     pub fn filter_state(&self, filter: &WkFilter) -> Option<WkState> {
-        Some(match self.shift_step(filter)? {
-            None => self.wk_shifted,
-            Some(s) => s.shift(&self.wk_shifted, self.last.a_body, 1.0),
-        })
+        let (bz, bd) = self.shift_b(filter)?;
+        let (mut w, a) = (self.wk_shifted.0, self.last.a_body);
+        for k in 0..NS {
+            w[k] += bz[k] * a;
+            w[NS + k] += bd[k] * a;
+        }
+        Some(WkState(w))
     }
 
-    /// The state shifted for `step` instead of the last step's size.
-    #[cold]
+    /// The state shifted for `step` instead of the last step's size:
+    /// v + (B_last − B) a_last. Out of line, but not rare: fmpy's h
+    /// alternates between two canonical steps.
     #[inline(never)]
     fn reshifted(&self, filter: &WkFilter, step: &WkStep) -> Option<WkState> {
-        let w = self.filter_state(filter)?;
-        Some(step.shift(&w, self.last.a_body, -1.0))
+        let (bz, bd) = self.shift_b(filter)?;
+        let (mut v, a) = (self.wk_shifted.0, self.last.a_body);
+        for k in 0..NS {
+            v[k] += (bz[k] - step.bz[k]) * a;
+            v[NS + k] += (bd[k] - step.bd[k]) * a;
+        }
+        Some(WkState(v))
     }
 
     /// The RMS of metric `i` (0 a_A, 1 a_w, 2 travel, 3 F_dyn) so far; 0
