@@ -41,8 +41,6 @@ pub struct QuarterCar {
     y_valid: bool,
     /// `published[NY..]` (y_road and the metrics) is current.
     rest_valid: bool,
-    /// 1 / static tyre load (0 without one), for the tyre-load metric.
-    inv_static_load: f64,
     wk: WkFilter,
     metrics: RideMetrics,
     /// Time the metrics started (initialization).
@@ -362,7 +360,7 @@ impl QuarterCar {
         self.published[usize::from(SLOT_ROAD)] = self.road_output();
         let m = usize::from(SLOT_METRIC);
         self.published[m..m + 3].copy_from_slice(&rms[..3]);
-        self.published[usize::from(SLOT_LAST_METRIC)] = rms[3] * self.inv_static_load;
+        self.published[usize::from(SLOT_LAST_METRIC)] = per_static_load(rms[3], self.params.static_tire_load());
         self.rest_valid = true;
     }
 
@@ -449,7 +447,6 @@ impl QuarterCar {
 
     fn params_changed(&mut self) {
         self.sim.set_parameters(&self.params);
-        self.inv_static_load = per_static_load(1.0, self.params.static_tire_load());
         self.invalidate();
     }
 }
@@ -485,7 +482,6 @@ impl Model for QuarterCar {
             plan: ReadPlan::NONE,
             y_valid: false,
             rest_valid: false,
-            inv_static_load: per_static_load(1.0, params.static_tire_load()),
             wk: WkFilter::new(),
             metrics: RideMetrics::default(),
             metrics_start: 0.0,
@@ -525,6 +521,10 @@ impl Model for QuarterCar {
         // The filter's shift must be a step size the filter can be discretized for.
         if m.wk_shift_h < 0.0 || m.filter_state(&WkFilter::new()).is_none() {
             return Err(invalid(format!("Wk filter shift for h = {} is impossible", m.wk_shift_h)));
+        }
+        // The RMS values divide by the elapsed time (a step this short is refused).
+        if m.time < 0.0 || (m.time > 0.0 && !(1.0 / m.time).is_finite()) {
+            return Err(invalid(format!("ride metrics over {} s are impossible", m.time)));
         }
         // A mode the parameters cannot reach would be stepped by the wrong model.
         if (!s.params.tire_lift_off && !s.mode.contact) || (s.params.travel_limit <= 0.0 && s.mode.stop != Stop::Free) {
@@ -1054,36 +1054,45 @@ mod tests {
         // After a disturbance the car and the Wk filter decay towards 0;
         // subnormal entries (which slow every operation) must be flushed
         // as they appear, although the flush test runs only once the
-        // signals are nearly zero.
-        let log = Logger::new(None, std::ptr::null_mut(), "rest", md::LOG_CATEGORIES, false);
-        let mut car = QuarterCar::new();
-        car.exit_initialization(&log).unwrap();
-        let (ys, fa) = (RealVar::y_S.vr(), RealVar::F_A.vr());
-        let h = 1e-3;
-        let mut nearly_zero_from = None;
-        for k in 0..2_000_000u32 {
-            let t = f64::from(k) * h;
-            match k {
-                0 => car.set_real(ys, 0.02),
-                100 => car.set_real(fa, 300.0),
-                200 => {
-                    car.set_real(ys, 0.0);
-                    car.set_real(fa, 0.0)
+        // signals are nearly zero. A stiffer damper makes the fast Wk
+        // sections reach the subnormal range long before a_w does.
+        for (d_a, steps) in [(None, 2_000_000u32), (Some(3000.0), 400_000), (Some(6000.0), 400_000)] {
+            let log = Logger::new(None, std::ptr::null_mut(), "rest", md::LOG_CATEGORIES, false);
+            let mut car = QuarterCar::new();
+            if let Some(d) = d_a {
+                car.set_real(RealVar::d_A.vr(), d);
+            }
+            car.exit_initialization(&log).unwrap();
+            let (ys, fa) = (RealVar::y_S.vr(), RealVar::F_A.vr());
+            let h = 1e-3;
+            let mut nearly_zero_from = None;
+            for k in 0..steps {
+                let t = f64::from(k) * h;
+                match k {
+                    0 => car.set_real(ys, 0.02),
+                    100 => car.set_real(fa, 300.0),
+                    200 => {
+                        car.set_real(ys, 0.0);
+                        car.set_real(fa, 0.0)
+                    }
+                    _ => {}
                 }
-                _ => {}
+                car.do_step(t, h, &log).unwrap();
+                let states = car.x.iter().chain(&car.metrics.wk_shifted.0);
+                if let Some(v) = states.clone().find(|v| v.is_subnormal()) {
+                    panic!(
+                        "d_A {d_a:?}, step {k}: subnormal state {v:e}: x = {}, v = {:?}",
+                        car.x, car.metrics.wk_shifted
+                    );
+                }
+                if nearly_zero_from.is_none() && car.metrics.last.a_body.abs() < NEARLY_ZERO {
+                    nearly_zero_from = Some(k);
+                }
             }
-            car.do_step(t, h, &log).unwrap();
-            let states = car.x.iter().chain(&car.metrics.wk_shifted.0);
-            if let Some(v) = states.clone().find(|v| v.is_subnormal()) {
-                panic!("step {k}: subnormal state {v:e}: x = {}, v = {:?}", car.x, car.metrics.wk_shifted);
-            }
-            if nearly_zero_from.is_none() && car.metrics.last.a_body.abs() < NEARLY_ZERO {
-                nearly_zero_from = Some(k);
-            }
+            // The run reaches the regime where the flush test runs.
+            assert!(nearly_zero_from.is_some_and(|k| k < steps - 100_000), "d_A {d_a:?}: {nearly_zero_from:?}");
+            assert!(car.x.iter().all(|v| v.abs() < 1e-250), "d_A {d_a:?}: x = {}", car.x);
         }
-        // The run reaches the regime where the flush test runs.
-        assert!(nearly_zero_from.is_some_and(|k| k < 1_900_000), "{nearly_zero_from:?}, x = {}", car.x);
-        assert!(car.x.iter().all(|v| v.abs() < 1e-250), "x = {}", car.x);
     }
 
     #[test]

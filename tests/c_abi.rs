@@ -429,27 +429,36 @@ fn batch_reads_give_each_value_whatever_the_list() {
     // Reads of the same list after every step take a remembered plan;
     // changing, reordered, partial and mixed lists must give the values of
     // one-by-one reads all the same, and a bad list must still be refused.
-    let inst = seed_instance("batch reads", None);
+    // Two instances in lockstep: one reads only lists (so its plan lives
+    // across steps), the other only single values.
+    let (lists_inst, single_inst) = (seed_instance("batch reads", None), seed_instance("single reads", None));
     let everything: Vec<Vr> = [OUTPUTS.as_slice(), &[29, 70, 71, 72, 73]].concat();
     let reversed: Vec<Vr> = everything.iter().rev().copied().collect();
     let mixed = [vr::Y_R, vr::M_R, 24, vr::Y_S, 71, vr::D_R];
     let lists: [&[Vr]; 7] = [&everything, &everything, &reversed, &OUTPUTS[..3], &mixed, &everything, &[25, 25, 21]];
     let mut t = 0.0;
     for k in 0..40 {
-        assert_eq!(inst.set_real(&[vr::Y_S, vr::F_A], &[0.01 * (k % 7) as f64, 50.0 * (k % 3) as f64]), OK);
-        assert_eq!(inst.do_step(t, 1e-3), OK);
+        let u = [0.01 * (k % 7) as f64, 50.0 * (k % 3) as f64];
+        for inst in [&lists_inst, &single_inst] {
+            assert_eq!(inst.set_real(&[vr::Y_S, vr::F_A], &u), OK);
+            assert_eq!(inst.do_step(t, 1e-3), OK);
+        }
         t += 1e-3;
         let list = lists[k % lists.len()];
-        let batch = inst.real(list);
-        let single: Vec<f64> = list.iter().map(|v| inst.real(&[*v])[0]).collect();
-        assert_eq!(batch, single, "step {k}, list {list:?}");
-        assert!(k < 3 || batch.iter().any(|v| *v != 0.0), "step {k}: the car moves");
+        let single: Vec<f64> = list.iter().map(|v| single_inst.real(&[*v])[0]).collect();
+        // The first read after the step may take the plan of the step
+        // before (same list), the second takes this one's.
+        for read in 0..2 {
+            assert_eq!(lists_inst.real(list), single, "step {k}, read {read}, list {list:?}");
+        }
+        assert!(k < 3 || single.iter().any(|v| *v != 0.0), "step {k}: the car moves");
     }
     // The planned list followed by an unknown value reference: refused.
-    assert_eq!(inst.real(&everything).len(), everything.len());
+    let planned: Vec<f64> = everything.iter().map(|v| single_inst.real(&[*v])[0]).collect();
+    assert_eq!(lists_inst.real(&everything), planned);
     let bad: Vec<Vr> = [everything.as_slice(), &[9999]].concat();
-    assert_eq!(inst.get_real(&bad).0, ERROR);
-    inst.log.assert_error(&["9999"]);
+    assert_eq!(lists_inst.get_real(&bad).0, ERROR);
+    lists_inst.log.assert_error(&["9999"]);
 }
 
 #[test]

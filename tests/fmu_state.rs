@@ -995,5 +995,13 @@ fn deserialize_refuses_states_the_instance_kind_or_the_parameters_cannot_reach()
     // A ride metric that is not a number.
     let nan = edit_payload(&target.bytes, |j| j["model"]["metrics"]["a_w_last"] = "NaN".into());
     target.refused(&nan, &["invalid"], "NaN ride metric");
+    // The Wk filter's shift for a step size that cannot be (negative, or
+    // beyond any discretization), and metrics over a time too short to divide by.
+    let shift = edit_payload(&target.bytes, |j| j["model"]["metrics"]["wk_shift_h"] = (-1e-3).into());
+    target.refused(&shift, &["Wk filter shift", "impossible"], "negative shift step");
+    let shift = edit_payload(&target.bytes, |j| j["model"]["metrics"]["wk_shift_h"] = 1e40.into());
+    target.refused(&shift, &["Wk filter shift", "impossible"], "huge shift step");
+    let time = edit_payload(&target.bytes, |j| j["model"]["metrics"]["time"] = 1e-320.into());
+    target.refused(&time, &["ride metrics over", "impossible"], "subnormal metrics time");
     target.finish();
 }

@@ -360,7 +360,9 @@ impl RideMetrics {
         };
         let Some(step) = &self.steps[slot] else { return false };
         // Subnormal filter states (a long rest) would make every step ~50× slower.
-        let v1 = WkState(flush_states(step.advance_shifted(&v, a0), aw0));
+        // The trigger is the smaller of the filter's input and output: the
+        // fast sections follow the input, the slow one carries a_w.
+        let v1 = WkState(flush_states(step.advance_shifted(&v, a0), a0.abs().min(aw0.abs())));
         let aw1 = step.output(&v1) + step.ob * next.a_body;
         let trap = |a: f64, b: f64| 0.5 * h * (a * a + b * b);
         let integrals = [
