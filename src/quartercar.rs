@@ -3,7 +3,9 @@
 
 use crate::fmi::{Logger, Model, Phase, no_variable, types::fmi2Status};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar};
-use crate::physics::metrics::{RideMetrics, Sample, WkFilter, flush_states, flush_subnormal, per_static_load};
+use crate::physics::metrics::{
+    RideMetrics, Sample, WkFilter, flush_states, flush_subnormal, per_static_load, static_load_scale,
+};
 use crate::physics::model::{NU, NX, NY, Stop, inp, out, st};
 use crate::physics::solver::CanonicalStep;
 use crate::physics::{Input, Mode, Output, Param, Parameters, Road, RoadParams, RoadType, Simulator, State};
@@ -41,6 +43,8 @@ pub struct QuarterCar {
     y_valid: bool,
     /// `published[NY..]` (y_road and the metrics) is current.
     rest_valid: bool,
+    /// [`static_load_scale`] of the parameters, for the tyre-load metric.
+    load_scale: f64,
     wk: WkFilter,
     metrics: RideMetrics,
     /// Time the metrics started (initialization).
@@ -360,7 +364,7 @@ impl QuarterCar {
         self.published[usize::from(SLOT_ROAD)] = self.road_output();
         let m = usize::from(SLOT_METRIC);
         self.published[m..m + 3].copy_from_slice(&rms[..3]);
-        self.published[usize::from(SLOT_LAST_METRIC)] = per_static_load(rms[3], self.params.static_tire_load());
+        self.published[usize::from(SLOT_LAST_METRIC)] = rms[3] * self.load_scale;
         self.rest_valid = true;
     }
 
@@ -447,6 +451,7 @@ impl QuarterCar {
 
     fn params_changed(&mut self) {
         self.sim.set_parameters(&self.params);
+        self.load_scale = static_load_scale(self.params.static_tire_load());
         self.invalidate();
     }
 }
@@ -482,6 +487,7 @@ impl Model for QuarterCar {
             plan: ReadPlan::NONE,
             y_valid: false,
             rest_valid: false,
+            load_scale: static_load_scale(params.static_tire_load()),
             wk: WkFilter::new(),
             metrics: RideMetrics::default(),
             metrics_start: 0.0,

@@ -236,9 +236,19 @@ impl WkStep {
 #[serde(transparent)]
 pub struct WkState(pub [f64; NW]);
 
-/// A tyre-load metric relative to the static load (0 without one).
+/// A tyre-load metric relative to the static load: `v` times
+/// [`static_load_scale`].
 pub fn per_static_load(v: f64, static_load: f64) -> f64 {
-    if static_load > 0.0 { v / static_load } else { 0.0 }
+    v * static_load_scale(static_load)
+}
+
+/// 1 / static load, or 0 when there is none to compare with: zero, or so
+/// small (a subnormal g) that its reciprocal overflows, which would make
+/// the metric ∞ or NaN. A product, so the value read after every step needs
+/// no division when the scale is kept.
+pub fn static_load_scale(static_load: f64) -> f64 {
+    let scale = 1.0 / static_load;
+    if static_load > 0.0 && scale.is_finite() { scale } else { 0.0 }
 }
 
 /// 0 for subnormal values: physically nothing, and they make every
@@ -548,6 +558,17 @@ mod tests {
                 assert!(!m.add(&f, 1e-3, 0.0, Sample::default()), "state {k} = {v}");
                 assert_eq!(data(&m), before, "a refused step changes nothing");
             }
+        }
+    }
+
+    #[test]
+    fn the_tyre_load_scale_is_finite_for_every_static_load() {
+        assert_eq!(static_load_scale(2000.0), 1.0 / 2000.0);
+        // None to compare with: zero, negative, NaN, or too small to invert.
+        for s in [0.0, -1.0, f64::NAN, 1e-320, 5e-324] {
+            assert_eq!(static_load_scale(s), 0.0, "static load {s:e}");
+            assert_eq!(per_static_load(0.0, s), 0.0, "static load {s:e}");
+            assert_eq!(per_static_load(12.5, s), 0.0, "static load {s:e}");
         }
     }
 
