@@ -140,38 +140,29 @@ const MAX_REAL_VR: usize = {
     max
 };
 
-/// By value reference, for the outputs read after every step: the index
-/// into the output vector (0 … 8), [`SLOT_ROAD`] for y_road, [`SLOT_METRIC`]
-/// + k for ride metric k; [`NO_OUTPUT`] for every other value reference.
-const OUTPUT_SLOT: [u8; MAX_REAL_VR + 1] = {
-    let mut table = [NO_OUTPUT; MAX_REAL_VR + 1];
+/// By value reference: with `inputs`, the index into the input vector;
+/// otherwise the slot in `published` of an output (the index into the
+/// output vector, 0 … 8; [`SLOT_ROAD`] for y_road; [`SLOT_METRIC`] + k for
+/// ride metric k). [`NO_SLOT`] for every other value reference.
+const fn slot_table(inputs: bool) -> [u8; MAX_REAL_VR + 1] {
+    let mut table = [NO_SLOT; MAX_REAL_VR + 1];
     let mut i = 0;
     while i < RealVar::ALL.len() {
-        let slot = match role_of(RealVar::ALL[i]) {
-            Role::Output(k) => k as u8,
-            Role::RoadOutput => SLOT_ROAD,
-            Role::Metric(m) => SLOT_METRIC + m as u8,
-            _ => NO_OUTPUT,
+        table[RealVar::ALL[i].vr() as usize] = match (inputs, role_of(RealVar::ALL[i])) {
+            (true, Role::Input(k)) | (false, Role::Output(k)) => k as u8,
+            (false, Role::RoadOutput) => SLOT_ROAD,
+            (false, Role::Metric(m)) => SLOT_METRIC + m as u8,
+            _ => NO_SLOT,
         };
-        table[RealVar::ALL[i].vr() as usize] = slot;
         i += 1;
     }
     table
-};
-/// By value reference: the index into the input vector, [`NO_INPUT`] for
-/// every variable that is not an input.
-const INPUT_SLOT: [u8; MAX_REAL_VR + 1] = {
-    let mut table = [NO_INPUT; MAX_REAL_VR + 1];
-    let mut i = 0;
-    while i < RealVar::ALL.len() {
-        if let Role::Input(k) = role_of(RealVar::ALL[i]) {
-            table[RealVar::ALL[i].vr() as usize] = k as u8;
-        }
-        i += 1;
-    }
-    table
-};
-const NO_INPUT: u8 = u8::MAX;
+}
+/// The outputs' slots by value reference, read after every step.
+const OUTPUT_SLOT: [u8; MAX_REAL_VR + 1] = slot_table(false);
+/// The inputs' indices by value reference, set before every step.
+const INPUT_SLOT: [u8; MAX_REAL_VR + 1] = slot_table(true);
+const NO_SLOT: u8 = u8::MAX;
 /// [min, max] of each input, from the XML.
 const INPUT_RANGE: [(f64, f64); NU] = {
     let mut table = [(0.0, 0.0); NU];
@@ -211,7 +202,6 @@ const PLAN_LEN: usize = 32;
 impl ReadPlan {
     const NONE: Self = Self { len: 0, vrs: [0; PLAN_LEN], slots: [0; PLAN_LEN] };
 }
-const NO_OUTPUT: u8 = u8::MAX;
 
 #[inline]
 fn role(var: RealVar) -> Role {
@@ -412,7 +402,7 @@ impl QuarterCar {
         let mut plan = ReadPlan { len: vrs.len(), ..ReadPlan::NONE };
         let mut planned = vrs.len() <= PLAN_LEN;
         for (k, (vr, o)) in vrs.iter().zip(out.iter_mut()).enumerate() {
-            let slot = OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_OUTPUT);
+            let slot = OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_SLOT);
             if usize::from(slot) < N_PUBLISHED {
                 *o = self.published()[usize::from(slot)];
                 if planned {
@@ -617,7 +607,7 @@ impl Model for QuarterCar {
     fn set_inputs(&mut self, vrs: &[u32], values: &[f64]) -> bool {
         // All checked before any is set: one refused value changes nothing.
         for (vr, v) in vrs.iter().zip(values) {
-            let slot = usize::from(INPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_INPUT));
+            let slot = usize::from(INPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_SLOT));
             let Some(&(lo, hi)) = INPUT_RANGE.get(slot) else { return false };
             if !(v.is_finite() && *v >= lo && *v <= hi) {
                 return false;
@@ -1009,15 +999,20 @@ mod tests {
     use crate::physics::metrics::NEARLY_ZERO;
 
     #[test]
-    fn the_output_slots_are_the_output_roles() {
+    fn the_output_and_input_slots_are_the_roles() {
         for vr in 0..=(MAX_REAL_VR as u32 + 5) {
             let expected = match RealVar::from_vr(vr).map(role) {
                 Some(Role::Output(k)) => k as u8,
                 Some(Role::RoadOutput) => SLOT_ROAD,
                 Some(Role::Metric(m)) => SLOT_METRIC + m as u8,
-                _ => NO_OUTPUT,
+                _ => NO_SLOT,
             };
-            assert_eq!(OUTPUT_SLOT.get(vr as usize).copied().unwrap_or(NO_OUTPUT), expected, "vr {vr}");
+            assert_eq!(OUTPUT_SLOT.get(vr as usize).copied().unwrap_or(NO_SLOT), expected, "vr {vr}");
+            let expected = match RealVar::from_vr(vr).map(role) {
+                Some(Role::Input(k)) => k as u8,
+                _ => NO_SLOT,
+            };
+            assert_eq!(INPUT_SLOT.get(vr as usize).copied().unwrap_or(NO_SLOT), expected, "vr {vr}");
         }
     }
 
