@@ -82,7 +82,7 @@ pub struct Snapshot {
     pub metrics_start: f64,
 }
 
-/// The ride-quality outputs, in the order of [`RideMetrics::rms`].
+/// The ride-quality outputs, in the order of [`RideMetrics::rms_all`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Metric {
     RmsBodyAcceleration = 0,

@@ -437,15 +437,9 @@ impl RideMetrics {
         Some(WkState(v))
     }
 
-    /// The RMS of metric `i` (0 a_A, 1 a_w, 2 travel, 3 F_dyn) so far; 0
-    /// before any time has passed.
-    #[inline]
-    pub fn rms(&self, i: usize) -> f64 {
-        self.rms_all()[i]
-    }
-
-    /// All four RMS values, in the order of [`Self::rms`]: one reciprocal
-    /// and the roots side by side (they are read after every step).
+    /// The four RMS values so far (0 a_A, 1 a_w, 2 travel, 3 F_dyn; 0 before
+    /// any time has passed): one reciprocal and the roots side by side
+    /// (they are read after every step).
     #[inline]
     pub fn rms_all(&self) -> [f64; 4] {
         // The integrals are finite and ≥ 0, so before any time has passed
@@ -493,12 +487,12 @@ impl RideMetrics {
 
     /// The metrics so far (zero before any time has passed).
     pub fn values(&self, static_load: f64) -> RideValues {
-        let rms = |i: usize| self.rms(i);
+        let [a, a_w, travel, load] = self.rms_all();
         RideValues {
-            rms_body_acceleration: rms(0),
-            a_w: rms(1),
-            rms_travel: rms(2),
-            rms_tire_load_ratio: per_static_load(rms(3), static_load),
+            rms_body_acceleration: a,
+            a_w,
+            rms_travel: travel,
+            rms_tire_load_ratio: per_static_load(load, static_load),
         }
     }
 }
