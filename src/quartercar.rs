@@ -404,7 +404,8 @@ impl QuarterCar {
         for (k, (vr, o)) in vrs.iter().zip(out.iter_mut()).enumerate() {
             let slot = OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_SLOT);
             if usize::from(slot) < N_PUBLISHED {
-                *o = self.published()[usize::from(slot)];
+                // (get_reals computed the published values before calling.)
+                *o = self.published[usize::from(slot)];
                 if planned {
                     (plan.vrs[k], plan.slots[k]) = (*vr, slot);
                 }
@@ -956,13 +957,31 @@ impl QuarterCar {
         // is (a sum of finite terms that overflows also refuses: such values
         // are far outside any physical range).
         let sum = ((y[0] + y[1]) + (y[2] + y[3])) + ((y[4] + y[5]) + (y[6] + y[7])) + ((y[8] + ut[0]) + ut[1]);
-        if !sum.is_finite() || !self.metrics.add_step(&self.wk, h, hc, sample_of(y.as_slice())) {
+        self.finish_step(t, h, hc, sum.is_finite(), (x, self.mode, u), &y)
+    }
+
+    /// The end of every step: the ride metrics take the sample at t + h,
+    /// then the new state, mode, inputs and outputs are taken. Refused,
+    /// with nothing changed, if a value is not finite (`finite` for the
+    /// caller's, the metrics check their own).
+    #[inline(always)]
+    fn finish_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        hc: f64,
+        finite: bool,
+        (x, mode, u): (State, Mode, Input),
+        y: &Output,
+    ) -> Result<(), String> {
+        if !(finite && self.metrics.add_step(&self.wk, h, hc, sample_of(y.as_slice()))) {
             return Err(Self::not_finite(t, h));
         }
         self.x = x;
+        self.mode = mode;
         self.u = u;
         self.t = t + h;
-        self.set_outputs(&y);
+        self.set_outputs(y);
         Ok(())
     }
 
@@ -979,17 +998,8 @@ impl QuarterCar {
         let x = x.map(flush_subnormal);
         let u = self.inputs_after(h);
         let y = self.sim.output(mode, &x, &u, &self.du, t + h, t + h);
-        let sample = sample_of(y.as_slice());
         let finite = y.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
-        if !(finite && self.metrics.add_step(&self.wk, h, hc, sample)) {
-            return Err(Self::not_finite(t, h));
-        }
-        self.x = x;
-        self.mode = mode;
-        self.u = u;
-        self.t = t + h;
-        self.set_outputs(&y);
-        Ok(())
+        self.finish_step(t, h, hc, finite, (x, mode, u), &y)
     }
 }
 
