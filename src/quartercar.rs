@@ -31,8 +31,6 @@ pub struct QuarterCar {
     u: Input,
     /// Input slopes from fmi2SetRealInputDerivatives (first-order hold).
     du: Input,
-    /// du == 0: the inputs are held (kept with du, so a step need not compare).
-    held: bool,
     /// Every output by its slot in [`OUTPUT_SLOT`]: y, y_road, the ride
     /// metrics, computed together when first read (outputs are read after
     /// every step, often all of them).
@@ -473,7 +471,6 @@ impl Model for QuarterCar {
             t: 0.0,
             u: Input::new(start(RealVar::y_S), start(RealVar::F_A)),
             du: Input::zeros(),
-            held: true,
             published: [0.0; PUBLISHED_LEN],
             plan: ReadPlan::NONE,
             y_valid: false,
@@ -545,7 +542,6 @@ impl Model for QuarterCar {
         self.t = s.t;
         self.u = Input::from(s.u);
         self.du = Input::from(s.du);
-        self.held = self.du == Input::zeros();
         self.metrics = s.metrics.clone();
         self.metrics_start = s.metrics_start;
         self.invalidate();
@@ -737,7 +733,6 @@ impl Model for QuarterCar {
     fn set_input_derivative(&mut self, vr: u32, _order: i32, value: f64) {
         if let Some(Role::Input(i)) = RealVar::from_vr(vr).map(role) {
             self.du[i] = value;
-            self.held = self.du == Input::zeros();
             self.invalidate();
         }
     }
@@ -905,7 +900,7 @@ impl QuarterCar {
     /// The inputs after a step of h: they follow their ramp until the
     /// master sets them again (held inputs keep their bits, -0.0 included).
     fn inputs_after(&self, h: f64) -> Input {
-        if self.held { self.u } else { self.u + self.du * h }
+        if self.du == Input::zeros() { self.u } else { self.u + self.du * h }
     }
 
     /// Why a step is refused when its result would not be finite.
@@ -928,7 +923,8 @@ impl QuarterCar {
             log.log_with(fmi2Status::fmi2OK, || format!("new step size h = {h}: discretization computed (one expm)"));
         }
         // The total input over the step: external inputs plus the road piece.
-        let (mut u0, mut du0, mut ramp) = (self.u, self.du, !self.held);
+        let held = self.du == Input::zeros();
+        let (mut u0, mut du0, mut ramp) = (self.u, self.du, !held);
         if let Some((c0, c1)) = road {
             u0[inp::Y_S] += c0 + c1 * t;
             du0[inp::Y_S] += c1;
@@ -943,7 +939,7 @@ impl QuarterCar {
         let u = self.inputs_after(h);
         // The total input at t + h, where the outputs are read (at a road
         // breakpoint, the road after it, as everywhere).
-        let (mut ut, mut dut, mut held) = (u, self.du, self.held);
+        let (mut ut, mut dut, mut held) = (u, self.du, held);
         if road.is_some() {
             let (y, v) = self.sim.road().eval(t + h);
             ut[inp::Y_S] += y;

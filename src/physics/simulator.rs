@@ -43,8 +43,6 @@ pub struct Simulator {
     params: Parameters,
     road: Road,
     modes: Box<[ModeData; Mode::COUNT]>,
-    /// No profile and no nonlinearity: the plain linear step applies.
-    linear: bool,
 }
 
 /// What happened in a step.
@@ -58,12 +56,11 @@ impl Simulator {
     /// A simulator for these parameters and this road.
     pub fn new(params: &Parameters, road: Road) -> Self {
         let modes = Self::build(params, &road);
-        Self { params: *params, linear: road.is_none() && !params.is_nonlinear(), road, modes }
+        Self { params: *params, road, modes }
     }
 
     fn rebuild(&mut self) {
         self.modes = Self::build(&self.params, &self.road);
-        self.linear = self.road.is_none() && !self.params.is_nonlinear();
     }
 
     /// Every mode's model, solver and road phasors.
@@ -136,7 +133,7 @@ impl Simulator {
     /// Whether the plain linear step applies (no profile, no nonlinearity).
     #[inline]
     pub fn is_linear(&self) -> bool {
-        self.linear
+        self.road.is_none() && !self.params.is_nonlinear()
     }
 
     /// The total road input [y_road, F_A] and its slope at time t, for external
