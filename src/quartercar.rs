@@ -34,7 +34,7 @@ pub struct QuarterCar {
     /// Every output by its slot in [`OUTPUT_SLOT`]: y, y_road, the ride
     /// metrics, computed together when first read (outputs are read after
     /// every step, often all of them).
-    published: [f64; PUBLISHED_LEN],
+    published: [f64; N_PUBLISHED],
     /// The last list of outputs read.
     plan: ReadPlan,
     /// `published[..NY]` (the outputs y) is current.
@@ -178,10 +178,46 @@ const SLOT_ROAD: u8 = 9;
 const SLOT_METRIC: u8 = 10;
 const SLOT_LAST_METRIC: u8 = SLOT_METRIC + Metric::RmsTireLoad as u8;
 const N_PUBLISHED: usize = SLOT_LAST_METRIC as usize + 1;
-/// `published` padded to a power of two: a slot masked with
-/// `PUBLISHED_LEN − 1` is provably in range, so the copy of a planned read
-/// needs no bounds check per value (slots are < N_PUBLISHED anyway).
-const PUBLISHED_LEN: usize = N_PUBLISHED.next_power_of_two();
+
+/// A slot of `published`, as the read plan keeps it: an enum, so the
+/// compiler knows every value is in range and the copy of a planned read
+/// needs no bounds check or mask per value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(u8)]
+enum Slot {
+    P0,
+    P1,
+    P2,
+    P3,
+    P4,
+    P5,
+    P6,
+    P7,
+    P8,
+    P9,
+    P10,
+    P11,
+    P12,
+    P13,
+}
+/// Every slot by its index (the array's length makes the enum's variants
+/// and the slots one count).
+const SLOTS: [Slot; N_PUBLISHED] = [
+    Slot::P0,
+    Slot::P1,
+    Slot::P2,
+    Slot::P3,
+    Slot::P4,
+    Slot::P5,
+    Slot::P6,
+    Slot::P7,
+    Slot::P8,
+    Slot::P9,
+    Slot::P10,
+    Slot::P11,
+    Slot::P12,
+    Slot::P13,
+];
 
 /// The last list of output value references read, resolved to slots of
 /// `published`. Masters read the same list after every step; that read is
@@ -192,13 +228,13 @@ struct ReadPlan {
     /// 0: no plan.
     len: usize,
     vrs: [u32; PLAN_LEN],
-    slots: [u8; PLAN_LEN],
+    slots: [Slot; PLAN_LEN],
 }
 /// Longer lists are read without a plan.
 const PLAN_LEN: usize = 32;
 
 impl ReadPlan {
-    const NONE: Self = Self { len: 0, vrs: [0; PLAN_LEN], slots: [0; PLAN_LEN] };
+    const NONE: Self = Self { len: 0, vrs: [0; PLAN_LEN], slots: [Slot::P0; PLAN_LEN] };
 }
 
 #[inline]
@@ -317,7 +353,7 @@ impl QuarterCar {
 
     /// Every output, by slot.
     #[inline]
-    fn published(&mut self) -> &[f64; PUBLISHED_LEN] {
+    fn published(&mut self) -> &[f64; N_PUBLISHED] {
         if !self.y_valid {
             self.refresh_outputs();
         }
@@ -401,9 +437,9 @@ impl QuarterCar {
         let mut planned = vrs.len() <= PLAN_LEN;
         for (k, (vr, o)) in vrs.iter().zip(out.iter_mut()).enumerate() {
             let slot = OUTPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_SLOT);
-            if usize::from(slot) < N_PUBLISHED {
+            if let Some(&slot) = SLOTS.get(usize::from(slot)) {
                 // (get_reals computed the published values before calling.)
-                *o = self.published[usize::from(slot)];
+                *o = self.published[slot as usize];
                 if planned {
                     (plan.vrs[k], plan.slots[k]) = (*vr, slot);
                 }
@@ -471,7 +507,7 @@ impl Model for QuarterCar {
             t: 0.0,
             u: Input::new(start(RealVar::y_S), start(RealVar::F_A)),
             du: Input::zeros(),
-            published: [0.0; PUBLISHED_LEN],
+            published: [0.0; N_PUBLISHED],
             plan: ReadPlan::NONE,
             y_valid: false,
             rest_valid: false,
@@ -579,7 +615,7 @@ impl Model for QuarterCar {
             // in-flight stores cannot be forwarded from them (a memcpy here
             // made the whole step line 45 % slower).
             for (o, slot) in out.iter_mut().zip(&self.plan.slots[..n]) {
-                *o = self.published[usize::from(*slot) & (PUBLISHED_LEN - 1)];
+                *o = self.published[*slot as usize];
             }
             return Ok(());
         }
@@ -602,18 +638,23 @@ impl Model for QuarterCar {
 
     #[inline]
     fn set_inputs(&mut self, vrs: &[u32], values: &[f64]) -> bool {
-        // All checked before any is set: one refused value changes nothing.
+        // Set in a copy, taken only when all are accepted: one refused
+        // value changes nothing, and each value reference is looked up once.
+        // The copy is chosen into element by element, so it stays in
+        // registers and is stored as one: do_step reads u as one vector, and
+        // a load over several recent narrower stores is not forwarded.
+        let mut u: [f64; NU] = self.u.into();
         for (vr, v) in vrs.iter().zip(values) {
             let slot = usize::from(INPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_SLOT));
             let Some(&(lo, hi)) = INPUT_RANGE.get(slot) else { return false };
             if !(v.is_finite() && *v >= lo && *v <= hi) {
                 return false;
             }
+            for (k, uk) in u.iter_mut().enumerate() {
+                *uk = if k == slot { *v } else { *uk };
+            }
         }
-        for (vr, v) in vrs.iter().zip(values) {
-            let slot = usize::from(INPUT_SLOT[*vr as usize]);
-            self.u[slot] = *v;
-        }
+        self.u = Input::from(u);
         self.invalidate();
         true
     }
@@ -953,11 +994,13 @@ impl QuarterCar {
         // is (a sum of finite terms that overflows also refuses: such values
         // are far outside any physical range).
         let sum = ((y[0] + y[1]) + (y[2] + y[3])) + ((y[4] + y[5]) + (y[6] + y[7])) + ((y[8] + ut[0]) + ut[1]);
-        self.finish_step(t, h, hc, sum.is_finite(), (x, self.mode, u), &y)
+        // (The mode stays: reading it back to store it made a wide load
+        // over the flags just stored by fmi2SetReal, which is not forwarded.)
+        self.finish_step(t, h, hc, sum.is_finite(), (x, None, u), &y)
     }
 
     /// The end of every step: the ride metrics take the sample at t + h,
-    /// then the new state, mode, inputs and outputs are taken. Refused,
+    /// then the new state, mode (None: unchanged), inputs and outputs are taken. Refused,
     /// with nothing changed, if a value is not finite (`finite` for the
     /// caller's, the metrics check their own).
     #[inline(always)]
@@ -967,14 +1010,16 @@ impl QuarterCar {
         h: f64,
         hc: f64,
         finite: bool,
-        (x, mode, u): (State, Mode, Input),
+        (x, mode, u): (State, Option<Mode>, Input),
         y: &Output,
     ) -> Result<(), String> {
         if !(finite && self.metrics.add_step(&self.wk, h, hc, sample_of(y.as_slice()))) {
             return Err(Self::not_finite(t, h));
         }
         self.x = x;
-        self.mode = mode;
+        if let Some(mode) = mode {
+            self.mode = mode;
+        }
         self.u = u;
         self.t = t + h;
         self.set_outputs(y);
@@ -995,7 +1040,7 @@ impl QuarterCar {
         let u = self.inputs_after(h);
         let y = self.sim.output(mode, &x, &u, &self.du, t + h, t + h);
         let finite = y.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
-        self.finish_step(t, h, hc, finite, (x, mode, u), &y)
+        self.finish_step(t, h, hc, finite, (x, Some(mode), u), &y)
     }
 }
 

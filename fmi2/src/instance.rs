@@ -284,8 +284,10 @@ impl<M: Model> Instance<M> {
     /// stopTime and returns fmi2Discard: fmi2LastSuccessfulTime is then
     /// stopTime and fmi2Terminated is true, so the master ends cleanly there.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<fmi2Status, String> {
-        // Two comparisons (NaN fails both): finite and > 0.
-        if !(h > 0.0 && h < f64::INFINITY) {
+        // Two comparisons (NaN fails both): finite and > 0. (Against MAX,
+        // not INFINITY: LLVM turns `< INFINITY` into a bit test of 15
+        // integer instructions.)
+        if !(h > 0.0 && h <= f64::MAX) {
             return Err(format!("communicationStepSize = {h} must be finite and > 0"));
         }
         // The instance adopts the master's t every step, so only rounding of

@@ -160,7 +160,7 @@ impl Discretization {
     }
 
     /// x(t+h) for inputs held at `u`.
-    #[inline]
+    #[inline(always)]
     pub fn step(&self, x: &State, u: &Input) -> State {
         // Written out: nalgebra's generic product is not inlined here, and
         // this runs on every step.
