@@ -3,7 +3,7 @@
 
 use super::Model;
 use super::fmu_state::{self, FmuState};
-use super::guard::{guarded, slice_in, slice_out, str_arg, write_out};
+use super::guard::{guarded, guarded_fast, slice_in, slice_out, str_arg, try_slice_in, write_out};
 use super::instance::{Instance, MAGIC};
 use super::logger::Logger;
 use super::state::{self, Kind};
@@ -184,8 +184,14 @@ pub unsafe fn get_real<M: Model>(c: fmi2Component, vr: *const u32, n: usize, v: 
 /// # Safety
 /// See [`guarded`]; `vr` and `v` must hold `n` elements.
 pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status {
+    // Inputs, set before every step: the model's fast path, or the full one.
+    let fast = |inst: &mut Instance<M>| {
+        // SAFETY: per the contract, the arrays hold n elements.
+        let (vr, v) = unsafe { (try_slice_in(vr, n)?, try_slice_in(v, n)?) };
+        inst.model.set_inputs(vr, v).then_some(fmi2Status::fmi2OK)
+    };
     unsafe {
-        guarded::<M>(c, "fmi2SetReal", state::SET_REAL, |inst| {
+        guarded_fast::<M>(c, "fmi2SetReal", state::SET_REAL, fast, |inst| {
             inst.set_real(slice_in(vr, n, "vr[]")?, slice_in(v, n, "value[]")?)?;
             OK
         })

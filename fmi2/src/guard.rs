@@ -43,6 +43,54 @@ pub unsafe fn guarded<M: Model>(
     }
 }
 
+/// [`guarded`] with a fast path tried first: `fast` runs (with the same
+/// pointer, kind and state checks, and under catch_unwind too) and either
+/// finishes the call or hands it to `guarded` with `body`, unchanged. That
+/// `guarded` is out of line, so a fast path that calls nothing saves no
+/// registers for the full path's calls (fmi2SetReal of two inputs: 97
+/// instructions before, 79 with its fast path here).
+///
+/// # Safety
+/// As for [`guarded`].
+#[inline(always)]
+pub unsafe fn guarded_fast<M: Model>(
+    c: fmi2Component,
+    func: &'static str,
+    allowed: Allowed,
+    fast: impl FnOnce(&mut Instance<M>) -> Option<fmi2Status>,
+    body: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
+) -> fmi2Status {
+    // SAFETY: per the contract, non-null `c` points to a live Instance<M>.
+    if let Some(inst) = unsafe { c.cast::<Instance<M>>().as_mut() }
+        && inst.magic == MAGIC
+        && allowed.kind().is_none_or(|k| k == inst.kind)
+        && allowed.contains(inst.state)
+    {
+        match catch_unwind(AssertUnwindSafe(|| fast(&mut *inst))) {
+            Ok(Some(status)) => return status,
+            Ok(None) => {}
+            Err(panic) => return panicked(inst, func, panic.as_ref()),
+        }
+    }
+    // SAFETY: the caller's contract.
+    unsafe { guarded_out_of_line(c, func, allowed, body) }
+}
+
+/// [`guarded`], never inlined: the full path behind a fast one.
+///
+/// # Safety
+/// As for [`guarded`].
+#[inline(never)]
+unsafe fn guarded_out_of_line<M: Model>(
+    c: fmi2Component,
+    func: &'static str,
+    allowed: Allowed,
+    body: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
+) -> fmi2Status {
+    // SAFETY: the caller's contract.
+    unsafe { guarded(c, func, allowed, body) }
+}
+
 // The refusals, out of line and cold: every export inlines `guarded`, and
 // its fast path should not carry their formatting.
 
@@ -92,14 +140,24 @@ pub fn fail<M>(inst: &mut Instance<M>, status: fmi2Status, reason: &str) -> fmi2
 /// # Safety
 /// If non-null, `ptr` must point to `n` valid elements.
 pub unsafe fn slice_in<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+    // SAFETY: the caller's contract.
+    unsafe { try_slice_in(ptr, n) }.ok_or_else(|| bad_array(ptr.is_null(), what, n))
+}
+
+/// [`slice_in`] without the reason, for fast paths (None: refused).
+///
+/// # Safety
+/// If non-null, `ptr` must point to `n` valid elements.
+#[inline(always)]
+pub unsafe fn try_slice_in<'a, T>(ptr: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
-        return Ok(&[]);
+        return Some(&[]);
     }
     if ptr.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
-        return Err(bad_array(ptr.is_null(), what, n));
+        return None;
     }
     // SAFETY: non-null, and the caller guarantees n valid elements.
-    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+    Some(unsafe { std::slice::from_raw_parts(ptr, n) })
 }
 
 /// A mutable slice from a C array, refusing NULL when `n > 0`.
@@ -107,14 +165,24 @@ pub unsafe fn slice_in<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a
 /// # Safety
 /// If non-null, `ptr` must point to `n` writable elements.
 pub unsafe fn slice_out<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+    // SAFETY: the caller's contract.
+    unsafe { try_slice_out(ptr, n) }.ok_or_else(|| bad_array(ptr.is_null(), what, n))
+}
+
+/// [`slice_out`] without the reason, for fast paths (None: refused).
+///
+/// # Safety
+/// If non-null, `ptr` must point to `n` writable elements.
+#[inline(always)]
+pub unsafe fn try_slice_out<'a, T>(ptr: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
-        return Ok(&mut []);
+        return Some(&mut []);
     }
     if ptr.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
-        return Err(bad_array(ptr.is_null(), what, n));
+        return None;
     }
     // SAFETY: non-null, and the caller guarantees n writable elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+    Some(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
 }
 
 /// Why an array argument is refused (out of line: the common case is fine).

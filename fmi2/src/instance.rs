@@ -193,9 +193,6 @@ impl<M: Model> Instance<M> {
 
     /// fmi2SetReal: all values are checked before any is applied.
     pub fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Result<(), String> {
-        if self.model.set_inputs(vr, values) {
-            return Ok(());
-        }
         self.check_then_apply(vr, values, M::check_real, M::set_real)
     }
 
