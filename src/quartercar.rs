@@ -174,6 +174,19 @@ const INPUT_RANGE: [(f64, f64); NU] = {
     table
 };
 
+/// The inputs' value references in the order of the input vector.
+const INPUT_VRS: [u32; NU] = {
+    let mut table = [0; NU];
+    let mut i = 0;
+    while i < RealVar::ALL.len() {
+        if let Role::Input(k) = role_of(RealVar::ALL[i]) {
+            table[k] = RealVar::ALL[i].vr();
+        }
+        i += 1;
+    }
+    table
+};
+
 const SLOT_ROAD: u8 = 9;
 const SLOT_METRIC: u8 = 10;
 const SLOT_LAST_METRIC: u8 = SLOT_METRIC + Metric::RmsTireLoad as u8;
@@ -638,16 +651,33 @@ impl Model for QuarterCar {
 
     #[inline]
     fn set_inputs(&mut self, vrs: &[u32], values: &[f64]) -> bool {
-        // Set in a copy, taken only when all are accepted: one refused
-        // value changes nothing, and each value reference is looked up once.
-        // The copy is chosen into element by element, so it stays in
-        // registers and is stored as one: do_step reads u as one vector, and
-        // a load over several recent narrower stores is not forwarded.
+        let accepted = |k: usize, v: f64| {
+            let (lo, hi) = INPUT_RANGE[k];
+            v.is_finite() && v >= lo && v <= hi
+        };
+        // Every input in the order of u (the usual call): taken as one
+        // block. do_step reads u as one vector, and a vector load over
+        // narrower stores still in flight is not store-forwarded: that
+        // stall cost 3 ns of a 38 ns step line.
+        if let Ok(all) = <&[f64; NU]>::try_from(values)
+            && vrs == INPUT_VRS
+        {
+            if !all.iter().enumerate().all(|(k, v)| accepted(k, *v)) {
+                return false;
+            }
+            self.u = Input::from(*all);
+            self.invalidate();
+            return true;
+        }
+        // Any other list: set in a copy (one lookup per value reference),
+        // taken only when all are accepted, so one refused value changes
+        // nothing. The copy is chosen into element by element, which keeps
+        // it in registers (indexed, it went through the stack: a second
+        // unforwarded load, 1.3 ns).
         let mut u: [f64; NU] = self.u.into();
         for (vr, v) in vrs.iter().zip(values) {
             let slot = usize::from(INPUT_SLOT.get(*vr as usize).copied().unwrap_or(NO_SLOT));
-            let Some(&(lo, hi)) = INPUT_RANGE.get(slot) else { return false };
-            if !(v.is_finite() && *v >= lo && *v <= hi) {
+            if slot >= NU || !accepted(slot, *v) {
                 return false;
             }
             for (k, uk) in u.iter_mut().enumerate() {

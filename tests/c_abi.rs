@@ -462,6 +462,41 @@ fn batch_reads_give_each_value_whatever_the_list() {
 }
 
 #[test]
+fn input_lists_set_the_same_inputs_whatever_their_order() {
+    // All inputs in the XML's order take a block copy; every other list
+    // (reordered, partial, repeated, mixed with a parameter) takes the
+    // element-wise path: both must set the same inputs, bit for bit.
+    let (block, other) = (seed_instance("inputs in order", None), seed_instance("inputs otherwise", None));
+    let m_r = other.real(&[vr::M_R])[0];
+    let mut t = 0.0;
+    for k in 0..24 {
+        let u = [0.02 * (k as f64 * 0.7).sin(), -0.0 + 120.0 * (k as f64 * 0.4).cos()];
+        assert_eq!(block.set_real(&[vr::Y_S, vr::F_A], &u), OK);
+        let status = match k % 4 {
+            0 => other.set_real(&[vr::F_A, vr::Y_S], &[u[1], u[0]]),
+            1 => other.set_real(&[vr::Y_S], &[u[0]]) | other.set_real(&[vr::F_A], &[u[1]]),
+            2 => other.set_real(&[vr::Y_S, vr::F_A, vr::Y_S], &[7.0, u[1], u[0]]),
+            _ => other.set_real(&[vr::Y_S, vr::M_R, vr::F_A], &[u[0], m_r, u[1]]),
+        };
+        assert_eq!(status, OK, "step {k}");
+        for inst in [&block, &other] {
+            assert_eq!(bits(&inst.real(&[vr::Y_S, vr::F_A])), bits(&u), "step {k}");
+            assert_eq!(inst.do_step(t, 1e-3), OK);
+        }
+        t += 1e-3;
+        assert_eq!(bits(&block.real(&OUTPUTS)), bits(&other.real(&OUTPUTS)), "step {k}");
+    }
+    // One refused value in the ordered list changes neither input.
+    for bad in [[f64::NAN, 1.0], [0.01, f64::INFINITY]] {
+        let inst = seed_instance("ordered refusal", None);
+        assert_eq!(inst.set_real(&[vr::Y_S, vr::F_A], &[0.03, 40.0]), OK);
+        assert_eq!(inst.set_real(&[vr::Y_S, vr::F_A], &bad), ERROR, "{bad:?}");
+        inst.log.assert_error(&["fmi2SetReal"]);
+        assert_eq!(inst.real(&[vr::Y_S, vr::F_A]), [0.03, 40.0], "{bad:?} changed an input");
+    }
+}
+
+#[test]
 fn reset_then_rerun_is_bit_identical() {
     let inst = Instance::new("reset", false);
     let first = Runner::run(&inst, &SCENARIO_A);
