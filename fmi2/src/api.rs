@@ -327,7 +327,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, s: *mut fmi2FMUstate) ->
 /// fmi2SetFMUstate (a state of any instance of this FMU).
 ///
 /// # Safety
-/// See [`guarded`] and [`fmu_state_mut`].
+/// See [`guarded`] and `fmu_state_mut`.
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status {
     unsafe {
         guarded::<M>(c, "fmi2SetFMUstate", state::ANY_BUT_FATAL, |inst| {
@@ -342,7 +342,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, s: fmi2FMUstate) -> fmi2
 /// fmi2FreeFMUstate (`*s` NULL is allowed and does nothing).
 ///
 /// # Safety
-/// See [`guarded`] and [`fmu_state_mut`].
+/// See [`guarded`] and `fmu_state_mut`.
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
         guarded::<M>(c, "fmi2FreeFMUstate", state::ANY_BUT_FATAL, |_| {
@@ -361,7 +361,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, s: *mut fmi2FMUstate) -
 /// fmi2SerializedFMUstateSize.
 ///
 /// # Safety
-/// See [`guarded`] and [`fmu_state_mut`].
+/// See [`guarded`] and `fmu_state_mut`.
 pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status {
     unsafe {
         guarded::<M>(c, "fmi2SerializedFMUstateSize", state::ANY_BUT_FATAL, |_| {

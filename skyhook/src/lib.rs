@@ -21,9 +21,9 @@ use md::RealVar;
 /// The controller's parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Skyhook {
-    /// Skyhook damping [N·s/m], finite and ≥ 0.
+    /// Skyhook damping \[N·s/m\], finite and ≥ 0.
     pub c_sky: f64,
-    /// Force limit [N]; 0 = none.
+    /// Force limit \[N\]; 0 = none.
     pub f_max: f64,
 }
 

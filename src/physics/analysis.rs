@@ -24,9 +24,9 @@ pub struct LinearSystem {
 /// One eigenvalue with its natural frequency and damping ratio.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mode {
-    /// Eigenvalue λ [1/s].
+    /// Eigenvalue λ \[1/s\].
     pub lambda: Complex<f64>,
-    /// Natural frequency ωn = |λ| [rad/s].
+    /// Natural frequency ωn = |λ| \[rad/s\].
     pub omega_n: f64,
     /// Damping ratio ζ = −Re λ / |λ|.
     pub zeta: f64,
@@ -35,7 +35,7 @@ pub struct Mode {
 impl LinearSystem {
     /// The road-to-position system (u = y_S, y = wheel position for the
     /// body-fixed model, body position otherwise). With `body_fixed` only the
-    /// wheel states remain: this is the seed's eq. 9/10 model, with C = [1 0]
+    /// wheel states remain: this is the seed's eq. 9/10 model, with C = \[1 0\]
     /// as a row (the seed prints it as a column).
     pub fn road_to_position(p: &Parameters) -> Self {
         let ss = StateSpace::new(p);
@@ -324,7 +324,7 @@ pub fn lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 pub struct Peak {
     /// Output at the peak.
     pub value: f64,
-    /// Time of the peak [s].
+    /// Time of the peak \[s\].
     pub time: f64,
 }
 
@@ -338,7 +338,7 @@ pub struct StepMetrics {
     pub peak: Option<Peak>,
     /// (peak − y_ss)/|y_ss| in percent; 0 without overshoot.
     pub overshoot_percent: f64,
-    /// Settling time: the last time |y − y_ss| = band·|y_ss| [s] (None if
+    /// Settling time: the last time |y − y_ss| = band·|y_ss| \[s\] (None if
     /// it could not be established).
     pub settling_time: Option<f64>,
     /// The settling band as a fraction of |y_ss| (0.02 for the 2 % time).
@@ -350,17 +350,17 @@ pub struct StepMetrics {
 pub struct StepScan {
     /// The metrics.
     pub metrics: StepMetrics,
-    /// Grid on which the exact response was sampled [s].
+    /// Grid on which the exact response was sampled \[s\].
     pub grid_step: f64,
-    /// The scan ended here [s]: from this time on the response provably stays
+    /// The scan ended here \[s\]: from this time on the response provably stays
     /// in the band and below the peak (if `certified`).
     pub scanned_until: f64,
     /// Whether the Lyapunov bound closed the scan before the step limit.
     pub certified: bool,
-    /// Estimated uncertainty of the peak time [s]: the larger of the last
+    /// Estimated uncertainty of the peak time \[s\]: the larger of the last
     /// Newton step and [`SOLUTION_ACCURACY`]·max|λ|·|y_ss| / |ÿ(t_p)|.
     pub peak_time_tolerance: f64,
-    /// Estimated uncertainty of the settling time [s]: the larger of the
+    /// Estimated uncertainty of the settling time \[s\]: the larger of the
     /// final bisection half-bracket and [`SOLUTION_ACCURACY`]·|y_ss| / |ẏ(t_s)|.
     pub settling_time_tolerance: f64,
 }
@@ -402,7 +402,7 @@ impl From<SolverError> for StepMetricsError {
     }
 }
 
-/// Grid step used by [`road_step_metrics`] unless the modes need a finer one [s].
+/// Grid step used by [`road_step_metrics`] unless the modes need a finer one \[s\].
 pub const STEP_GRID: f64 = 1e-4;
 
 /// Longest scan of [`road_step_metrics`], in grid steps.

@@ -273,18 +273,18 @@ pub fn flush_states<const N: usize>(states: [f64; N], signal: f64) -> [f64; N] {
 /// The signals sampled at one communication point.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
-    /// Body acceleration [m/s²].
+    /// Body acceleration \[m/s²\].
     pub a_body: f64,
-    /// Suspension travel [m].
+    /// Suspension travel \[m\].
     pub travel: f64,
-    /// Dynamic tyre force [N].
+    /// Dynamic tyre force \[N\].
     pub tire_force: f64,
 }
 
 /// The accumulated metrics: integrals, the Wk filter state and the last sample.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RideMetrics {
-    /// Elapsed time [s].
+    /// Elapsed time \[s\].
     pub time: f64,
     /// ∫ a_A², ∫ a_w², ∫ travel², ∫ F_dyn² so far.
     pub integrals: [f64; 4],
@@ -310,13 +310,13 @@ pub struct RideMetrics {
 /// The metric values.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RideValues {
-    /// RMS body acceleration [m/s²].
+    /// RMS body acceleration \[m/s²\].
     pub rms_body_acceleration: f64,
-    /// Wk-weighted RMS body acceleration a_w [m/s²].
+    /// Wk-weighted RMS body acceleration a_w \[m/s²\].
     pub a_w: f64,
-    /// RMS suspension travel [m].
+    /// RMS suspension travel \[m\].
     pub rms_travel: f64,
-    /// RMS dynamic tyre load over the static load [1].
+    /// RMS dynamic tyre load over the static load \[1\].
     pub rms_tire_load_ratio: f64,
 }
 

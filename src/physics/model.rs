@@ -62,23 +62,23 @@ pub mod inp {
 
 /// Indices into [`Output`].
 pub mod out {
-    /// Body displacement [m].
+    /// Body displacement \[m\].
     pub const Y_A: usize = 0;
-    /// Wheel displacement [m].
+    /// Wheel displacement \[m\].
     pub const Y_R: usize = 1;
-    /// Body velocity [m/s].
+    /// Body velocity \[m/s\].
     pub const V_A: usize = 2;
-    /// Wheel velocity [m/s].
+    /// Wheel velocity \[m/s\].
     pub const V_R: usize = 3;
-    /// Body acceleration [m/s²].
+    /// Body acceleration \[m/s²\].
     pub const A_A: usize = 4;
-    /// Wheel acceleration [m/s²].
+    /// Wheel acceleration \[m/s²\].
     pub const A_R: usize = 5;
-    /// y_A − y_R [m].
+    /// y_A − y_R \[m\].
     pub const SUSPENSION_TRAVEL: usize = 6;
-    /// y_R − y_S [m].
+    /// y_R − y_S \[m\].
     pub const TIRE_DEFLECTION: usize = 7;
-    /// Dynamic tyre force on the wheel, positive up [N].
+    /// Dynamic tyre force on the wheel, positive up \[N\].
     pub const TIRE_FORCE: usize = 8;
 }
 

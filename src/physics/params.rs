@@ -8,27 +8,27 @@ use std::fmt;
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Parameters {
-    /// Body (sprung) mass [kg].
+    /// Body (sprung) mass \[kg\].
     pub m_A: f64,
-    /// Wheel (unsprung) mass [kg].
+    /// Wheel (unsprung) mass \[kg\].
     pub m_R: f64,
-    /// Suspension spring [N/m].
+    /// Suspension spring \[N/m\].
     pub c_A: f64,
-    /// Suspension damper [N·s/m] (the seed's `d`).
+    /// Suspension damper \[N·s/m\] (the seed's `d`).
     pub d_A: f64,
-    /// Tyre spring [N/m].
+    /// Tyre spring \[N/m\].
     pub c_R: f64,
-    /// Tyre damper [N·s/m].
+    /// Tyre damper \[N·s/m\].
     pub d_R: f64,
-    /// Gravity [m/s²]; only sets the static tyre load.
+    /// Gravity \[m/s²\]; only sets the static tyre load.
     pub g: f64,
     /// Body held still: the single-mass wheel model the seed analyses.
     pub body_fixed: bool,
     /// The tyre can leave the road (it only pushes).
     pub tire_lift_off: bool,
-    /// Suspension travel beyond which the bump stops engage [m]; 0 = no stops.
+    /// Suspension travel beyond which the bump stops engage \[m\]; 0 = no stops.
     pub travel_limit: f64,
-    /// Bump-stop stiffness [N/m].
+    /// Bump-stop stiffness \[N/m\].
     pub c_stop: f64,
 }
 
@@ -192,7 +192,7 @@ impl Parameters {
         self.tire_lift_off || self.travel_limit > 0.0
     }
 
-    /// Static tyre load (m_A + m_R)·g [N]: the tyre force at equilibrium.
+    /// Static tyre load (m_A + m_R)·g \[N\]: the tyre force at equilibrium.
     pub fn static_tire_load(&self) -> f64 {
         (self.m_A + self.m_R) * self.g
     }

@@ -53,15 +53,15 @@ impl RoadType {
 pub struct RoadParams {
     /// Profile type.
     pub kind: RoadType,
-    /// Height (or depth, or sine amplitude) [m].
+    /// Height (or depth, or sine amplitude) \[m\].
     pub height: f64,
-    /// Length of the feature along the road [m].
+    /// Length of the feature along the road \[m\].
     pub length: f64,
-    /// Time the feature starts [s].
+    /// Time the feature starts \[s\].
     pub start: f64,
-    /// Sine frequency [Hz].
+    /// Sine frequency \[Hz\].
     pub frequency: f64,
-    /// Vehicle speed [m/s].
+    /// Vehicle speed \[m/s\].
     pub v: f64,
     /// ISO 8608 class, 1 = A … 8 = H.
     pub class: i32,
@@ -98,11 +98,11 @@ impl Default for RoadParams {
 /// One sinusoid a·sin(ω·t + φ) in absolute time t.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sinusoid {
-    /// Amplitude [m].
+    /// Amplitude \[m\].
     pub amp: f64,
-    /// Angular frequency [rad/s].
+    /// Angular frequency \[rad/s\].
     pub omega: f64,
-    /// Phase at t = 0 [rad].
+    /// Phase at t = 0 \[rad\].
     pub phase: f64,
 }
 
@@ -117,9 +117,9 @@ impl Sinusoid {
 /// The profile on one piece: c0 + c1·t plus the sinusoids.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Piece<'a> {
-    /// Constant part (value at t = 0 of the linear part) [m].
+    /// Constant part (value at t = 0 of the linear part) \[m\].
     pub c0: f64,
-    /// Slope [m/s].
+    /// Slope \[m/s\].
     pub c1: f64,
     /// Sinusoids active on this piece.
     pub sines: &'a [Sinusoid],
@@ -135,7 +135,7 @@ impl Piece<'_> {
     }
 }
 
-/// Gd(n0) of ISO 8608 class 1 = A … 8 = H [m³]: geometric means of the classes.
+/// Gd(n0) of ISO 8608 class 1 = A … 8 = H \[m³\]: geometric means of the classes.
 pub fn iso_gd0(class: i32) -> Option<f64> {
     (1..=8).contains(&class).then(|| 16e-6 * 4f64.powi(class - 1))
 }

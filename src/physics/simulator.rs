@@ -18,9 +18,9 @@ use super::road::{Piece, Road};
 use super::solver::{Discretization, Solver, SolverError};
 use nalgebra::{Complex, SMatrix, SVector};
 
-/// Switching functions are evaluated at least this often [s].
+/// Switching functions are evaluated at least this often \[s\].
 pub const CHECK_INTERVAL: f64 = 1e-3;
-/// Switching instants are located to this accuracy [s].
+/// Switching instants are located to this accuracy \[s\].
 pub const SWITCH_TOLERANCE: f64 = 1e-12;
 /// A step needing more sub-steps than this (10⁴ s at 1 ms) is refused.
 const MAX_SUB_STEPS: f64 = 1e7;

@@ -78,7 +78,7 @@ impl CanonicalStep {
 const EXP_ARGUMENT_LIMIT: f64 = 1e30;
 
 /// Whether the exponential of a matrix with these entries may be taken:
-/// all finite and within [`EXP_ARGUMENT_LIMIT`].
+/// all finite and within `EXP_ARGUMENT_LIMIT`.
 pub fn exp_argument_in_range<'a>(entries: impl IntoIterator<Item = &'a f64>) -> bool {
     entries.into_iter().all(|v| v.abs() <= EXP_ARGUMENT_LIMIT)
 }

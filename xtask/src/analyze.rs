@@ -3,7 +3,7 @@
 //! `physics::analysis`), as text or as JSON.
 //!
 //! ```text
-//! cargo xtask analyze [--seed] [--set NAME=VALUE ...] [--omega W ...] [--json]
+//! cargo xtask analyze \[--seed\] [--set NAME=VALUE ...] \[--omega W ...\] \[--json\]
 //! ```
 //!
 //! Parameters start from the modelDescription.xml start values
@@ -25,7 +25,7 @@ pub const USAGE: &str = "\
          metrics, frequency response) of the XML defaults or, with --seed, of
          the seed report's configuration, naming the report's errors";
 
-/// Frequencies of the frequency response unless `--omega` is given [rad/s]
+/// Frequencies of the frequency response unless `--omega` is given \[rad/s\]
 /// (the seed's section 4.2).
 const DEFAULT_OMEGAS: [f64; 3] = [1.0, 50.0, 100.0];
 
@@ -238,7 +238,7 @@ struct Analysis {
 #[derive(Clone, Copy)]
 struct Response {
     magnitude: f64,
-    /// Continuous phase [deg].
+    /// Continuous phase \[deg\].
     phase_deg: f64,
     re: f64,
     im: f64,

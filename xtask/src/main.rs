@@ -414,6 +414,16 @@ fn test(ws: &Workspace) -> Result<()> {
                     .current_dir(&ws.root))
             }),
         },
+        Step {
+            name: "documentation",
+            hint: Some("escape brackets that are not links, e.g. units: `\\[m\\]`"),
+            run: Box::new(|| {
+                run(cargo()
+                    .args(["doc", "--workspace", "--no-deps"])
+                    .env("RUSTDOCFLAGS", "-D warnings")
+                    .current_dir(&ws.root))
+            }),
+        },
         Step { name: "FMU packaging", hint: None, run: Box::new(|| build_fmu(ws).map(|_| ())) },
         Step {
             name: "cargo test",

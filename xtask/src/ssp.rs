@@ -38,9 +38,9 @@ const SSV_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValue
 /// the others apply each component's ParameterBinding.
 const PARAMETER_SET: &str = "nominal";
 
-/// Wheelbase of the half car [m]; the rear road lags the front by WHEELBASE / SPEED.
+/// Wheelbase of the half car \[m\]; the rear road lags the front by WHEELBASE / SPEED.
 const WHEELBASE: f64 = 2.7;
-/// Vehicle speed of every system [m/s].
+/// Vehicle speed of every system \[m/s\].
 const SPEED: f64 = 20.0;
 
 /// A parameter value in a .ssv set.
@@ -70,7 +70,7 @@ struct Component {
     /// File name under target/fmu/ (and resources/).
     fmu: &'static str,
     connectors: Vec<Connector>,
-    /// The component's parameter set, written to resources/<name>.ssv.
+    /// The component's parameter set, written to `resources/<name>.ssv`.
     parameters: Vec<(&'static str, Value)>,
 }
 
