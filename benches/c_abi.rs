@@ -345,6 +345,31 @@ fn main() {
         assert_eq!(status, OK, "{name}: a call failed");
     }
     {
+        // The inputs in another order than the XML's (F_A, y_S): fmi2SetReal
+        // takes its element-wise path, not the block copy.
+        let inst = Instance::new(api, CO_SIMULATION);
+        let reordered = [input_vrs[1], input_vrs[0]];
+        let mut t = 0.0;
+        let mut status = OK;
+        bench.measure(
+            "CS  the step line with the inputs set as (F_A, y_S), all outputs",
+            "step_line_all_reordered",
+            iters,
+            |k| {
+                let [y_s, f_a] = inputs[k % TABLE];
+                // SAFETY: live instance; arrays of the given lengths.
+                unsafe {
+                    status |= (api.set_real)(inst.c, reordered.as_ptr(), 2, [f_a, y_s].as_ptr());
+                    status |= (api.do_step)(inst.c, t, h, 1);
+                    status |= (api.get_real)(inst.c, all_outputs.as_ptr(), n_all, y.as_mut_ptr());
+                }
+                t += h;
+                black_box(&y);
+            },
+        );
+        assert_eq!(status, OK, "a call of the reordered step line failed");
+    }
+    {
         let inst = Instance::new(api, CO_SIMULATION);
         bench.measure("  part: setReal(y_S, F_A) alone", "set_real", iters, |k| {
             let u = &inputs[k % TABLE];
