@@ -395,7 +395,8 @@ impl QuarterCar {
         self.rest_valid = false;
     }
 
-    #[inline(never)]
+    // Inlined into fmi2GetReal, which calls it after every step.
+    #[inline(always)]
     fn refresh_rest(&mut self) {
         let rms = self.metrics.rms_all();
         self.published[usize::from(SLOT_ROAD)] = self.road_output();

@@ -151,8 +151,9 @@ impl Default for WkFilter {
 /// (A = g0 − g1/h, B = g1/h from the exponential). The metrics keep the
 /// shifted state v = w − B a instead: then v⁺ = Φ v + E a0 with
 /// E = A + Φ B, one input term less per state, and w = v + B a.
+/// Aligned for 16-byte vector loads (32 made every step realign the stack).
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(32))]
+#[repr(C, align(16))]
 struct WkStep {
     /// Φ of each section: [[zz, zd], [dz, dd]].
     zz: [f64; NS],
@@ -232,7 +233,7 @@ impl WkStep {
 
 /// The Wk filter state: z of the four parallel sections, then their z'.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[repr(C, align(32))]
+#[repr(C, align(16))]
 #[serde(transparent)]
 pub struct WkState(pub [f64; NW]);
 
