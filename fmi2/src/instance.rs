@@ -295,21 +295,29 @@ impl<M: Model> Instance<M> {
             return Err(format!("currentCommunicationPoint = {t} is not the instance's time {}", self.time));
         }
         // fmpy treats points within 1e-9 relative of stopTime as stopTime.
-        let past_stop = self.stop_time.filter(|stop| t + h > stop + 1e-9 * stop.abs().max(1.0));
-        let h_taken = past_stop.map_or(h, |stop| stop - t);
-        if h_taken > 0.0 {
-            self.model.do_step(t, h_taken, &self.logger)?;
+        if let Some(stop) = self.stop_time.filter(|stop| t + h > stop + 1e-9 * stop.abs().max(1.0)) {
+            return self.step_to_stop(t, h, stop);
         }
-        if let Some(stop) = past_stop {
-            self.time = stop;
-            self.state = State::StepFailed;
-            self.logger.log_with(fmi2Status::fmi2Discard, || {
-                format!("fmi2DoStep: a step of {h} from t = {t} would pass stopTime = {stop}; stepped to stopTime")
-            });
-            return Ok(fmi2Status::fmi2Discard);
-        }
+        self.model.do_step(t, h, &self.logger)?;
         self.time = t + h;
         Ok(fmi2Status::fmi2OK)
+    }
+
+    /// The step that would pass stopTime: taken up to stopTime (if that is
+    /// ahead), then fmi2Discard. Out of line, off the path of every other
+    /// step.
+    #[cold]
+    #[inline(never)]
+    fn step_to_stop(&mut self, t: f64, h: f64, stop: f64) -> Result<fmi2Status, String> {
+        if stop - t > 0.0 {
+            self.model.do_step(t, stop - t, &self.logger)?;
+        }
+        self.time = stop;
+        self.state = State::StepFailed;
+        self.logger.log_with(fmi2Status::fmi2Discard, || {
+            format!("fmi2DoStep: a step of {h} from t = {t} would pass stopTime = {stop}; stepped to stopTime")
+        });
+        Ok(fmi2Status::fmi2Discard)
     }
 
     /// fmi2Terminated: the FMU asks to end only after stopping at stopTime.
