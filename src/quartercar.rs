@@ -37,9 +37,9 @@ pub struct QuarterCar {
     published: [f64; N_PUBLISHED],
     /// The last list of outputs read.
     plan: ReadPlan,
-    /// `published\[..NY\]` (the outputs y) is current.
+    /// `published[..NY]` (the outputs y) is current.
     y_valid: bool,
-    /// `published\[NY..\]` (y_road and the metrics) is current.
+    /// `published[NY..]` (y_road and the metrics) is current.
     rest_valid: bool,
     /// [`static_load_scale`] of the parameters, for the tyre-load metric.
     load_scale: f64,

@@ -1,4 +1,4 @@
-//! `cargo xtask bench \[--quick\]`: the benchmarks (not part of `test`).
+//! `cargo xtask bench [--quick]`: the benchmarks (not part of `test`).
 //!
 //! 1. Builds the release library and the FMU.
 //! 2. Runs the C-ABI harness `benches/c_abi.rs` on the release `.so`

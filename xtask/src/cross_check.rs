@@ -209,13 +209,13 @@ pub(crate) fn cross_check(ws: &Workspace) -> Result<PathBuf> {
     Ok(root)
 }
 
-/// The `version` of the `\[package\]` table of a Cargo.toml, else [`FALLBACK_VERSION`].
+/// The `version` of the `[package]` table of a Cargo.toml, else [`FALLBACK_VERSION`].
 fn package_version(manifest: &Path) -> Result<String> {
     let text = fs::read_to_string(manifest).map_err(|e| format!("cannot read {}: {e}", manifest.display()))?;
     Ok(package_version_of(&text).unwrap_or_else(|| FALLBACK_VERSION.to_owned()))
 }
 
-/// The `version = "..."` line of the `\[package\]` table.
+/// The `version = "..."` line of the `[package]` table.
 fn package_version_of(toml: &str) -> Option<String> {
     let mut in_package = false;
     for line in toml.lines().map(str::trim) {

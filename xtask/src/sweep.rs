@@ -1,4 +1,4 @@
-//! `cargo xtask sweep \[OPTIONS\]`: a parameter study of the FMU on Dask.
+//! `cargo xtask sweep [OPTIONS]`: a parameter study of the FMU on Dask.
 //!
 //! Builds the FMU, sets up `.venv`, and runs `scripts/sweep.py <fmu>
 //! target/sweep OPTIONS`: by default the d_A × c_A grid (6 × 5) on the
