@@ -548,13 +548,14 @@ fn print_table(cases: &[Case]) {
         println!("{:<68} {:>11} {:>10.1} {:>10.1} {:>10.1}", c.name, shape, c.median(), v[0], v[v.len() - 1]);
     }
     let get = |key: &str| cases.iter().find(|c| c.key == key).map(Case::median);
-    if let (Some(line), Some(step), Some(set)) = (get("step_line"), get("do_step"), get("set_real")) {
+    // The issue's line reads every output.
+    if let (Some(line), Some(step), Some(set)) = (get("step_line_all"), get("do_step"), get("set_real")) {
         println!();
         println!(
-            "step line: {line:.1} ns (target ≤ 40 ns: {}); parts: setReal {set:.1} ns, doStep {step:.1} ns, \
-             getReal(9) after a step ≈ {:.1} ns",
+            "step line (all outputs): {line:.1} ns (target ≤ 40 ns: {}); parts: setReal {set:.1} ns, \
+             doStep {step:.1} ns, getReal(all) after a step ≈ {:.1} ns",
             if line <= 40.0 { "met" } else { "NOT met" },
-            get("do_step_get_real").map_or(f64::NAN, |v| v - step)
+            get("do_step_get_real_all").map_or(f64::NAN, |v| v - step)
         );
     }
     if let (Some(master), Some(line)) = (get("step_line_master_h"), get("step_line")) {
