@@ -215,3 +215,84 @@ pub unsafe fn write_out<T>(ptr: *mut T, value: T, what: &str) -> Result<(), Stri
         None => Err(format!("{what} is NULL")),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::{self as st, Kind};
+    use crate::{Logger, Phase};
+
+    /// A model whose input fast path and step panic, and whose full path
+    /// counts its calls.
+    struct Panicky {
+        full_path_sets: u32,
+    }
+
+    impl Model for Panicky {
+        const GUID: &'static str = "{panicky}";
+        const LOG_CATEGORIES: &'static [&'static str] = &["logAll"];
+        type Snapshot = ();
+        fn new() -> Self {
+            Self { full_path_sets: 0 }
+        }
+        fn snapshot(&self) {}
+        fn check_snapshot(_: &(), _: bool) -> Result<(), String> {
+            Ok(())
+        }
+        fn restore(&mut self, _: &()) {}
+        fn describe_vr(_: u32) -> Option<(&'static str, &'static str)> {
+            None
+        }
+        fn get_real(&mut self, _: u32) -> Option<f64> {
+            Some(0.0)
+        }
+        fn check_real(&self, _: u32, _: f64, _: Phase) -> Result<(), String> {
+            Ok(())
+        }
+        fn set_real(&mut self, _: u32, _: f64) {
+            self.full_path_sets += 1;
+        }
+        fn set_inputs(&mut self, _: &[u32], values: &[f64]) -> bool {
+            assert!(values.first() != Some(&13.0), "unlucky input");
+            false
+        }
+        fn do_step(&mut self, _: f64, _: f64, _: &Logger) -> Result<(), String> {
+            panic!("no steps here")
+        }
+    }
+
+    fn instance() -> Box<Instance<Panicky>> {
+        let logger = Logger::new(None, std::ptr::null_mut(), "panicky", Panicky::LOG_CATEGORIES, false);
+        let mut inst = Box::new(Instance::<Panicky>::new(Kind::CoSimulation, logger, None));
+        inst.state = State::StepComplete;
+        inst
+    }
+
+    fn set(inst: &mut Instance<Panicky>, value: f64) -> fmi2Status {
+        let c = (inst as *mut Instance<Panicky>).cast();
+        let fast = |i: &mut Instance<Panicky>| i.model.set_inputs(&[1], &[value]).then_some(fmi2Status::fmi2OK);
+        // SAFETY: `c` points to a live instance.
+        unsafe {
+            guarded_fast::<Panicky>(c, "fmi2SetReal", st::SET_REAL, fast, |i| {
+                i.set_real(&[1], &[value]).map(|_| fmi2Status::fmi2OK)
+            })
+        }
+    }
+
+    #[test]
+    fn a_panic_in_either_path_is_fatal_and_stays_inside() {
+        // The fast path declines: the full path runs, once.
+        let mut inst = instance();
+        assert_eq!(set(&mut inst, 1.0), fmi2Status::fmi2OK);
+        assert_eq!((inst.model.full_path_sets, inst.state), (1, State::StepComplete));
+        // The fast path panics: fmi2Fatal, the full path does not run.
+        assert_eq!(set(&mut inst, 13.0), fmi2Status::fmi2Fatal);
+        assert_eq!((inst.model.full_path_sets, inst.state), (1, State::Fatal));
+        // A panic in the full path (the step): fmi2Fatal too.
+        let mut inst = instance();
+        let c = (&mut *inst as *mut Instance<Panicky>).cast();
+        // SAFETY: `c` points to a live instance.
+        let status = unsafe { guarded::<Panicky>(c, "fmi2DoStep", st::DO_STEP, |i| i.do_step(0.0, 1e-3)) };
+        assert_eq!((status, inst.state), (fmi2Status::fmi2Fatal, State::Fatal));
+    }
+}
