@@ -470,7 +470,9 @@ fn input_lists_set_the_same_inputs_whatever_their_order() {
     let m_r = other.real(&[vr::M_R])[0];
     let mut t = 0.0;
     for k in 0..24 {
-        let u = [0.02 * (k as f64 * 0.7).sin(), -0.0 + 120.0 * (k as f64 * 0.4).cos()];
+        // (-0.0 now and then: its bits must survive every path.)
+        let f_a = if k % 5 == 2 { -0.0 } else { 120.0 * (k as f64 * 0.4).cos() };
+        let u = [if k % 7 == 3 { -0.0 } else { 0.02 * (k as f64 * 0.7).sin() }, f_a];
         assert_eq!(block.set_real(&[vr::Y_S, vr::F_A], &u), OK);
         let status = match k % 4 {
             0 => other.set_real(&[vr::F_A, vr::Y_S], &[u[1], u[0]]),
@@ -486,13 +488,19 @@ fn input_lists_set_the_same_inputs_whatever_their_order() {
         t += 1e-3;
         assert_eq!(bits(&block.real(&OUTPUTS)), bits(&other.real(&OUTPUTS)), "step {k}");
     }
-    // One refused value in the ordered list changes neither input.
-    for bad in [[f64::NAN, 1.0], [0.01, f64::INFINITY]] {
-        let inst = seed_instance("ordered refusal", None);
+    // One refused value changes neither input, in the ordered list (block
+    // copy) and in the reordered one (element-wise, the good value first).
+    for (list, bad) in [
+        ([vr::Y_S, vr::F_A], [f64::NAN, 1.0]),
+        ([vr::Y_S, vr::F_A], [0.01, f64::INFINITY]),
+        ([vr::F_A, vr::Y_S], [1.0, f64::NAN]),
+        ([vr::F_A, vr::Y_S], [f64::NEG_INFINITY, 0.01]),
+    ] {
+        let inst = seed_instance("refusal", None);
         assert_eq!(inst.set_real(&[vr::Y_S, vr::F_A], &[0.03, 40.0]), OK);
-        assert_eq!(inst.set_real(&[vr::Y_S, vr::F_A], &bad), ERROR, "{bad:?}");
+        assert_eq!(inst.set_real(&list, &bad), ERROR, "{list:?} = {bad:?}");
         inst.log.assert_error(&["fmi2SetReal"]);
-        assert_eq!(inst.real(&[vr::Y_S, vr::F_A]), [0.03, 40.0], "{bad:?} changed an input");
+        assert_eq!(inst.real(&[vr::Y_S, vr::F_A]), [0.03, 40.0], "{list:?} = {bad:?} changed an input");
     }
 }
 

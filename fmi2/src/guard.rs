@@ -48,7 +48,8 @@ pub unsafe fn guarded<M: Model>(
 /// finishes the call or hands it to `guarded` with `body`, unchanged. That
 /// `guarded` is out of line, so a fast path that calls nothing saves no
 /// registers for the full path's calls (fmi2SetReal of two inputs: 97
-/// instructions before, 79 with its fast path here).
+/// instructions before, 79 with its fast path here; the block copy of the
+/// model's `set_inputs` then made it 55).
 ///
 /// # Safety
 /// As for [`guarded`].
@@ -249,7 +250,8 @@ mod tests {
         fn check_real(&self, _: u32, _: f64, _: Phase) -> Result<(), String> {
             Ok(())
         }
-        fn set_real(&mut self, _: u32, _: f64) {
+        fn set_real(&mut self, _: u32, value: f64) {
+            assert!(value != 7.0, "unlucky value");
             self.full_path_sets += 1;
         }
         fn set_inputs(&mut self, _: &[u32], values: &[f64]) -> bool {
@@ -288,7 +290,11 @@ mod tests {
         // The fast path panics: fmi2Fatal, the full path does not run.
         assert_eq!(set(&mut inst, 13.0), fmi2Status::fmi2Fatal);
         assert_eq!((inst.model.full_path_sets, inst.state), (1, State::Fatal));
-        // A panic in the full path (the step): fmi2Fatal too.
+        // The fast path declines and the full path behind it panics: fmi2Fatal.
+        let mut inst = instance();
+        assert_eq!(set(&mut inst, 7.0), fmi2Status::fmi2Fatal);
+        assert_eq!((inst.model.full_path_sets, inst.state), (0, State::Fatal));
+        // A panic in the full path of plain `guarded` (the step): fmi2Fatal too.
         let mut inst = instance();
         let c = (&mut *inst as *mut Instance<Panicky>).cast();
         // SAFETY: `c` points to a live instance.

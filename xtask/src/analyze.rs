@@ -3,7 +3,7 @@
 //! `physics::analysis`), as text or as JSON.
 //!
 //! ```text
-//! cargo xtask analyze \[--seed\] [--set NAME=VALUE ...] \[--omega W ...\] \[--json\]
+//! cargo xtask analyze [--seed] [--set NAME=VALUE ...] [--omega W ...] [--json]
 //! ```
 //!
 //! Parameters start from the modelDescription.xml start values
