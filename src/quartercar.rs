@@ -161,31 +161,22 @@ const OUTPUT_SLOT: [u8; MAX_REAL_VR + 1] = slot_table(false);
 /// The inputs' indices by value reference, set before every step.
 const INPUT_SLOT: [u8; MAX_REAL_VR + 1] = slot_table(true);
 const NO_SLOT: u8 = u8::MAX;
+/// The inputs, by their index in the input vector: the variable of each.
+const INPUT_VARS: [RealVar; NU] = {
+    let mut table = [RealVar::y_S; NU];
+    let mut i = 0;
+    while i < RealVar::ALL.len() {
+        if let Role::Input(k) = role_of(RealVar::ALL[i]) {
+            table[k] = RealVar::ALL[i];
+        }
+        i += 1;
+    }
+    table
+};
 /// [min, max] of each input, from the XML.
-const INPUT_RANGE: [(f64, f64); NU] = {
-    let mut table = [(0.0, 0.0); NU];
-    let mut i = 0;
-    while i < RealVar::ALL.len() {
-        if let Role::Input(k) = role_of(RealVar::ALL[i]) {
-            table[k] = RealVar::ALL[i].range();
-        }
-        i += 1;
-    }
-    table
-};
-
+const INPUT_RANGE: [(f64, f64); NU] = [INPUT_VARS[0].range(), INPUT_VARS[1].range()];
 /// The inputs' value references in the order of the input vector.
-const INPUT_VRS: [u32; NU] = {
-    let mut table = [0; NU];
-    let mut i = 0;
-    while i < RealVar::ALL.len() {
-        if let Role::Input(k) = role_of(RealVar::ALL[i]) {
-            table[k] = RealVar::ALL[i].vr();
-        }
-        i += 1;
-    }
-    table
-};
+const INPUT_VRS: [u32; NU] = [INPUT_VARS[0].vr(), INPUT_VARS[1].vr()];
 
 const SLOT_ROAD: u8 = 9;
 const SLOT_METRIC: u8 = 10;
