@@ -459,26 +459,6 @@ impl QuarterCar {
         Ok(())
     }
 
-    /// Every rule, with the message for a refusal.
-    #[inline(never)]
-    fn check_real_fully(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
-        let var = real(vr)?;
-        phase.may_set(var.causality(), var.variability()).map_err(|why| format!("{} {why}", var.name()))?;
-        match role(var) {
-            Role::Parameter(p) => p.check(value).map_err(|e| e.to_string())?,
-            _ if !value.is_finite() => return Err(format!("{} = {value} refused: must be finite", var.name())),
-            _ => {}
-        }
-        let (lo, hi) = var.range();
-        if value < lo || value > hi {
-            return Err(format!(
-                "{} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml",
-                var.name()
-            ));
-        }
-        Ok(())
-    }
-
     fn params_changed(&mut self) {
         self.sim.set_parameters(&self.params);
         self.load_scale = static_load_scale(self.params.static_tire_load());
@@ -628,17 +608,22 @@ impl Model for QuarterCar {
     }
 
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
-        // Inputs, set before every step: settable in every phase, so only
-        // the value is checked here; refusals take the full path below.
-        if let Some(var) = RealVar::from_vr(vr)
-            && let Role::Input(_) = role(var)
-        {
-            let (lo, hi) = var.range();
-            if value.is_finite() && value >= lo && value <= hi {
-                return Ok(());
-            }
+        // (Lists of inputs alone, set before every step, take set_inputs.)
+        let var = real(vr)?;
+        phase.may_set(var.causality(), var.variability()).map_err(|why| format!("{} {why}", var.name()))?;
+        match role(var) {
+            Role::Parameter(p) => p.check(value).map_err(|e| e.to_string())?,
+            _ if !value.is_finite() => return Err(format!("{} = {value} refused: must be finite", var.name())),
+            _ => {}
         }
-        self.check_real_fully(vr, value, phase)
+        let (lo, hi) = var.range();
+        if value < lo || value > hi {
+            return Err(format!(
+                "{} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml",
+                var.name()
+            ));
+        }
+        Ok(())
     }
 
     #[inline]
