@@ -23,12 +23,8 @@ pub unsafe fn guarded<M: Model>(
     allowed: Allowed,
     body: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
 ) -> fmi2Status {
-    let ptr = c.cast::<Instance<M>>();
-    // SAFETY: per the contract, non-null `c` points to a live Instance<M>.
-    let Some(inst) = (unsafe { ptr.as_mut() }) else { return fmi2Status::fmi2Error };
-    if inst.magic != MAGIC {
-        return fmi2Status::fmi2Error;
-    }
+    // SAFETY: the caller's contract.
+    let Some(inst) = (unsafe { live::<M>(c) }) else { return fmi2Status::fmi2Error };
     if let Some(kind) = allowed.kind().filter(|k| *k != inst.kind) {
         return wrong_kind(inst, func, kind);
     }
@@ -41,6 +37,16 @@ pub unsafe fn guarded<M: Model>(
         Ok(Err(reason)) => refused(inst, func, &reason),
         Err(panic) => panicked(inst, func, panic.as_ref()),
     }
+}
+
+/// The instance behind `c`; None for a null or foreign pointer.
+///
+/// # Safety
+/// As for [`guarded`].
+#[inline(always)]
+unsafe fn live<'a, M>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
+    // SAFETY: per the contract, non-null `c` points to a live Instance<M>.
+    unsafe { c.cast::<Instance<M>>().as_mut() }.filter(|inst| inst.magic == MAGIC)
 }
 
 /// [`guarded`] with a fast path tried first: `fast` runs (with the same
@@ -61,9 +67,8 @@ pub unsafe fn guarded_fast<M: Model>(
     fast: impl FnOnce(&mut Instance<M>) -> Option<fmi2Status>,
     body: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
 ) -> fmi2Status {
-    // SAFETY: per the contract, non-null `c` points to a live Instance<M>.
-    if let Some(inst) = unsafe { c.cast::<Instance<M>>().as_mut() }
-        && inst.magic == MAGIC
+    // SAFETY: the caller's contract.
+    if let Some(inst) = unsafe { live::<M>(c) }
         && allowed.kind().is_none_or(|k| k == inst.kind)
         && allowed.contains(inst.state)
     {
