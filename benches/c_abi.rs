@@ -202,7 +202,8 @@ fn main() {
     }
     let api = Api::load(&opt.so);
     let mut bench = Bench { runs: opt.runs, only: opt.only.clone(), cases: Vec::new() };
-    run_cases(&api, &mut bench, &opt);
+    let outputs = accepted_outputs(&api, &xml_outputs());
+    run_cases(&api, &mut bench, &opt, &outputs);
     print_table(&bench.cases);
     if let Some(path) = &opt.json {
         write_json(path, &opt.so, &bench.cases);
@@ -215,12 +216,22 @@ fn main() {
 /// and the median of the per-round ratios.
 fn ab(opt: &Options, baseline: &std::path::Path) {
     let apis = [Api::load(baseline), Api::load(&opt.so)];
+    // Every output of this build's XML that both libraries accept: an
+    // older build without some output is compared on the list it has.
+    let outputs = accepted_outputs(&apis[0], &accepted_outputs(&apis[1], &xml_outputs()));
+    let left_out = xml_outputs().len() - outputs.len();
+    if left_out > 0 {
+        println!(
+            "the all-outputs cases read {} outputs: {left_out} of the XML's are not in the baseline",
+            outputs.len()
+        );
+    }
     let mut benches = [(); 2].map(|_| Bench { runs: 1, only: opt.only.clone(), cases: Vec::new() });
     for round in 0..opt.runs {
         let order = if round % 2 == 0 { [0, 1] } else { [1, 0] };
         for i in order {
             eprintln!("round {}/{}: {}", round + 1, opt.runs, if i == 0 { "baseline" } else { "new" });
-            run_cases(&apis[i], &mut benches[i], opt);
+            run_cases(&apis[i], &mut benches[i], opt, &outputs);
         }
     }
     println!("\nA (baseline): {}", baseline.display());
@@ -248,8 +259,21 @@ fn ab(opt: &Options, baseline: &std::path::Path) {
     }
 }
 
-/// Every case, on one library.
-fn run_cases(api: &Api, bench: &mut Bench, opt: &Options) {
+/// Every output of the XML this bench was built with.
+fn xml_outputs() -> Vec<u32> {
+    RealVar::ALL.iter().filter(|var| var.causality() == Causality::Output).map(|var| var.vr()).collect()
+}
+
+/// Those of `outputs` that the library reads without an error, in order.
+fn accepted_outputs(api: &Api, outputs: &[u32]) -> Vec<u32> {
+    let inst = instance(api, CO_SIMULATION, None);
+    let mut v = 0.0;
+    // SAFETY: live instance; one value reference, one value.
+    outputs.iter().copied().filter(|vr| unsafe { (api.get_real)(inst.c, vr, 1, &mut v) } == OK).collect()
+}
+
+/// Every case, on one library; `all_outputs` is the list of the all-outputs cases.
+fn run_cases(api: &Api, bench: &mut Bench, opt: &Options, all_outputs: &[u32]) {
     // The nine kinematic outputs (vr 20..=28), and every output of the XML.
     let outputs: Vec<u32> = [
         RealVar::y_A,
@@ -265,8 +289,6 @@ fn run_cases(api: &Api, bench: &mut Bench, opt: &Options) {
     .iter()
     .map(|var| var.vr())
     .collect();
-    let all_outputs: Vec<u32> =
-        RealVar::ALL.iter().filter(|var| var.causality() == Causality::Output).map(|var| var.vr()).collect();
     let n_all = all_outputs.len();
     let input_vrs = [RealVar::y_S.vr(), RealVar::F_A.vr()];
     let inputs = input_table();
@@ -277,8 +299,8 @@ fn run_cases(api: &Api, bench: &mut Bench, opt: &Options) {
 
     // Co-Simulation: the step line and its parts, each on a fresh default car.
     for (name, key, outs) in [
-        ("CS  setReal(y_S, F_A) + doStep(h = 1 ms) + getReal(9 outputs)", "step_line", &outputs),
-        ("CS  setReal(y_S, F_A) + doStep(h = 1 ms) + getReal(all outputs)", "step_line_all", &all_outputs),
+        ("CS  setReal(y_S, F_A) + doStep(h = 1 ms) + getReal(9 outputs)", "step_line", &outputs[..]),
+        ("CS  setReal(y_S, F_A) + doStep(h = 1 ms) + getReal(all outputs)", "step_line_all", all_outputs),
     ] {
         let inst = instance(api, CO_SIMULATION, None);
         let mut t = 0.0;
@@ -351,9 +373,29 @@ fn run_cases(api: &Api, bench: &mut Bench, opt: &Options) {
             "CS  the step line, one setReal per input, one getReal per output",
             "step_line_per_variable",
             iters,
-            |k| line.step(&input_vrs, &inputs[k % TABLE], &all_outputs, &mut y, true),
+            |k| line.step(&input_vrs, &inputs[k % TABLE], all_outputs, &mut y, true),
         );
         assert_eq!(line.status, OK, "a call of the per-variable step line failed");
+    }
+    {
+        // What per-variable calls cost at the least: the block line plus one
+        // call of an export that checks nothing (fmi2GetTypesPlatform) for
+        // each call the per-variable line makes beyond the block line's three.
+        let extra = input_vrs.len() + all_outputs.len() - 2;
+        let mut line = Line::new(api);
+        bench.measure(
+            "CS  the block step line + one unchecked C call per extra per-variable call",
+            "step_line_call_floor",
+            iters,
+            |k| {
+                line.step(&input_vrs, &inputs[k % TABLE], all_outputs, &mut y, false);
+                for _ in 0..extra {
+                    // SAFETY: no arguments; returns a static string.
+                    black_box(unsafe { (api.get_types_platform)() });
+                }
+            },
+        );
+        assert_eq!(line.status, OK, "a call of the block step line failed");
     }
     {
         let inst = instance(api, CO_SIMULATION, None);
@@ -387,8 +429,8 @@ fn run_cases(api: &Api, bench: &mut Bench, opt: &Options) {
         assert_eq!(status, OK, "a doStep failed");
     }
     for (name, key, outs) in [
-        ("  part: doStep(h = 1 ms) + getReal(9 outputs)", "do_step_get_real", &outputs),
-        ("  part: doStep(h = 1 ms) + getReal(all outputs)", "do_step_get_real_all", &all_outputs),
+        ("  part: doStep(h = 1 ms) + getReal(9 outputs)", "do_step_get_real", &outputs[..]),
+        ("  part: doStep(h = 1 ms) + getReal(all outputs)", "do_step_get_real_all", all_outputs),
     ] {
         let inst = instance(api, CO_SIMULATION, None);
         // SAFETY: live instance.
@@ -603,7 +645,10 @@ fn print_table(cases: &[Case]) {
         );
     }
     if let (Some(per), Some(line)) = (get("step_line_per_variable"), get("step_line_all")) {
-        println!("step line with per-variable calls: {per:.1} ns ({:.2}x the block calls)", per / line);
+        println!("step line with per-variable calls: {per:.1} ns ({:.2}x the block calls; goal ≤ 1.25x)", per / line);
+        if let Some(floor) = get("step_line_call_floor") {
+            println!("  the block calls plus as many unchecked C calls: {floor:.1} ns ({:.2}x)", floor / line);
+        }
     }
     if let (Some(master), Some(line)) = (get("step_line_master_h"), get("step_line")) {
         println!(

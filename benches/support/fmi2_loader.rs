@@ -47,6 +47,7 @@ pub struct Callbacks {
 /// The FMI 2.0 functions, resolved by their C names.
 pub struct Api {
     _lib: Library,
+    pub get_types_platform: unsafe extern "C" fn() -> Str,
     pub instantiate: unsafe extern "C" fn(Str, c_int, Str, Str, *const Callbacks, c_int, c_int) -> C,
     pub free_instance: unsafe extern "C" fn(C),
     pub setup_experiment: unsafe extern "C" fn(C, c_int, f64, f64, c_int, f64) -> S,
@@ -77,6 +78,7 @@ impl Api {
             };
         }
         Self {
+            get_types_platform: sym!("fmi2GetTypesPlatform"),
             instantiate: sym!("fmi2Instantiate"),
             free_instance: sym!("fmi2FreeInstance"),
             setup_experiment: sym!("fmi2SetupExperiment"),
