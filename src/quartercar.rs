@@ -696,6 +696,20 @@ impl Model for QuarterCar {
         })
     }
 
+    #[inline(always)]
+    fn read_current(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        if !(self.y_valid && self.rest_valid) {
+            return false;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match OUTPUT_BY_VR.get(*vr as usize).and_then(|i| self.published.get(usize::from(*i))) {
+                Some(v) => *o = *v,
+                None => return false,
+            }
+        }
+        true
+    }
+
     #[inline]
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
         // The outputs, read after every step (all computed up front): one
@@ -1143,6 +1157,7 @@ impl QuarterCar {
         }
         self.t = t + h;
         self.set_outputs(y);
+        self.refresh_rest();
         Ok(())
     }
 

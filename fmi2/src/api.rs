@@ -200,17 +200,40 @@ pub unsafe fn reset<M: Registered>(c: fmi2Component) -> fmi2Status {
 /// See [`guarded`]; `vr` and `v` must hold `n` elements.
 pub unsafe fn get_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
     // Outputs, read after every step (one call per value by many masters):
-    // the model's read, or the full path for the reason of a refusal.
-    let fast = |inst: &mut Instance<M>| {
+    // the values as they are, with no frame; else the model's read, then
+    // the full path for the reason of a refusal (both out of line).
+    let current = move |inst: &mut Instance<M>| {
+        // SAFETY: per the contract, the arrays hold n elements.
+        let (vr, v) = unsafe { (try_slice_in(vr, n)?, try_slice_out(v, n)?) };
+        inst.model.read_current(vr, v).then_some(fmi2Status::fmi2OK)
+    };
+    // SAFETY: the caller's contract.
+    match unsafe { guarded_fast::<M>(c, "fmi2GetReal", state::GET, current) } {
+        Some(status) => status,
+        None => unsafe { get_real_computed::<M>(c, vr, n, v) },
+    }
+}
+
+/// [`get_real`] of values the model computes first.
+///
+/// # Safety
+/// As for [`get_real`].
+#[inline(never)]
+unsafe fn get_real_computed<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
+    let fast = move |inst: &mut Instance<M>| {
         // SAFETY: per the contract, the arrays hold n elements.
         let (vr, v) = unsafe { (try_slice_in(vr, n)?, try_slice_out(v, n)?) };
         inst.model.get_reals(vr, v).is_ok().then_some(fmi2Status::fmi2OK)
     };
-    unsafe {
-        guarded_fast::<M>(c, "fmi2GetReal", state::GET, fast, |inst| {
-            inst.get_real(slice_in(vr, n, "vr[]")?, slice_out(v, n, "value[]")?)?;
-            OK
-        })
+    // SAFETY: the caller's contract.
+    match unsafe { guarded_fast::<M>(c, "fmi2GetReal", state::GET, fast) } {
+        Some(status) => status,
+        None => unsafe {
+            guarded::<M>(c, "fmi2GetReal", state::GET, |inst| {
+                inst.get_real(slice_in(vr, n, "vr[]")?, slice_out(v, n, "value[]")?)?;
+                OK
+            })
+        },
     }
 }
 
@@ -220,13 +243,26 @@ pub unsafe fn get_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize
 /// See [`guarded`]; `vr` and `v` must hold `n` elements.
 pub unsafe fn set_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status {
     // Inputs, set before every step: the model's fast path, or the full one.
-    let fast = |inst: &mut Instance<M>| {
+    let fast = move |inst: &mut Instance<M>| {
         // SAFETY: per the contract, the arrays hold n elements.
         let (vr, v) = unsafe { (try_slice_in(vr, n)?, try_slice_in(v, n)?) };
         inst.model.set_inputs(vr, v).then_some(fmi2Status::fmi2OK)
     };
+    // SAFETY: the caller's contract.
+    match unsafe { guarded_fast::<M>(c, "fmi2SetReal", state::SET_REAL, fast) } {
+        Some(status) => status,
+        None => unsafe { set_real_checked::<M>(c, vr, n, v) },
+    }
+}
+
+/// [`set_real`] through every check.
+///
+/// # Safety
+/// As for [`set_real`].
+#[inline(never)]
+unsafe fn set_real_checked<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status {
     unsafe {
-        guarded_fast::<M>(c, "fmi2SetReal", state::SET_REAL, fast, |inst| {
+        guarded::<M>(c, "fmi2SetReal", state::SET_REAL, |inst| {
             inst.set_real(slice_in(vr, n, "vr[]")?, slice_in(v, n, "value[]")?)?;
             OK
         })

@@ -58,11 +58,12 @@ fn run<M: Registered>(
     }
 }
 
-/// [`guarded`] with a fast path tried first: `fast` runs (with the same
+/// A fast path under the guard of [`guarded`]: `fast` runs (with the same
 /// pointer, kind and state checks, and under catch_unwind too) and either
-/// finishes the call or hands it to `guarded` with `body`, unchanged. That
-/// `guarded` is out of line, so a fast path that calls nothing saves no
-/// registers for the full path's calls.
+/// finishes the call (`Some`) or declines (`None`: nothing refused, nothing
+/// logged), and the caller takes its full path. The caller makes that full
+/// path a call out of line, so a fast path that calls nothing saves no
+/// registers for it.
 ///
 /// # Safety
 /// As for [`guarded`].
@@ -72,43 +73,21 @@ pub unsafe fn guarded_fast<M: Registered>(
     func: &'static str,
     allowed: Allowed,
     fast: impl FnOnce(&mut Instance<M>) -> Option<fmi2Status>,
-    body: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
-) -> fmi2Status {
-    if let Some(slot) = registry::slot_of::<M>(c)
-        && let Ok(held) = slot.try_hold::<M>()
-    {
-        // SAFETY: held by this call; the reference ends before the release.
-        let inst = unsafe { slot.instance::<M>(&held) };
-        let done = if allowed.kind().is_none_or(|k| k == inst.kind) && allowed.contains(inst.state) {
-            match catch_unwind(AssertUnwindSafe(|| fast(&mut *inst))) {
-                Ok(done) => done,
-                Err(panic) => Some(panicked(inst, func, panic.as_ref())),
-            }
-        } else {
-            None
-        };
-        slot.release(held);
-        if let Some(status) = done {
-            return status;
+) -> Option<fmi2Status> {
+    let slot = registry::slot_of::<M>(c)?;
+    let held = slot.try_hold::<M>().ok()?;
+    // SAFETY: held by this call; the reference ends before the release.
+    let inst = unsafe { slot.instance::<M>(&held) };
+    let done = if allowed.kind().is_none_or(|k| k == inst.kind) && allowed.contains(inst.state) {
+        match catch_unwind(AssertUnwindSafe(|| fast(&mut *inst))) {
+            Ok(done) => done,
+            Err(panic) => Some(panicked(inst, func, panic.as_ref())),
         }
-    }
-    // SAFETY: the caller's contract.
-    unsafe { guarded_out_of_line(c, func, allowed, body) }
-}
-
-/// [`guarded`], never inlined: the full path behind a fast one.
-///
-/// # Safety
-/// As for [`guarded`].
-#[inline(never)]
-unsafe fn guarded_out_of_line<M: Registered>(
-    c: fmi2Component,
-    func: &'static str,
-    allowed: Allowed,
-    body: impl FnOnce(&mut Instance<M>) -> Result<fmi2Status, String>,
-) -> fmi2Status {
-    // SAFETY: the caller's contract.
-    unsafe { guarded(c, func, allowed, body) }
+    } else {
+        None
+    };
+    slot.release(held);
+    done
 }
 
 // The refusals, out of line and cold: every export inlines `guarded`, and
@@ -307,8 +286,10 @@ mod tests {
         let fast = |i: &mut Instance<Panicky>| i.model.set_inputs(&[1], &[value]).then_some(fmi2Status::fmi2OK);
         // SAFETY: any `c` is allowed.
         unsafe {
-            guarded_fast::<Panicky>(c, "fmi2SetReal", st::SET_REAL, fast, |i| {
-                i.set_real(&[1], &[value]).map(|_| fmi2Status::fmi2OK)
+            guarded_fast::<Panicky>(c, "fmi2SetReal", st::SET_REAL, fast).unwrap_or_else(|| {
+                guarded::<Panicky>(c, "fmi2SetReal", st::SET_REAL, |i| {
+                    i.set_real(&[1], &[value]).map(|_| fmi2Status::fmi2OK)
+                })
             })
         }
     }

@@ -162,6 +162,15 @@ pub trait Model: Sized {
         }
         Ok(())
     }
+    /// The fastest read of Reals, for the outputs read after every step:
+    /// if every value reference has a current value that needs no
+    /// computing, copy them into `out` and return true; otherwise return
+    /// false and [`Model::get_reals`] runs. The layer calls it with no
+    /// frame of its own, so it should call nothing.
+    #[inline(always)]
+    fn read_current(&self, _vr: &[u32], _out: &mut [f64]) -> bool {
+        false
+    }
     /// Check that a Real may be set to `value` now (nothing changes).
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String>;
     /// Set a Real that passed [`Model::check_real`].
