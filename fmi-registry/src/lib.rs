@@ -24,6 +24,23 @@
 //! the store that ends a call (release) also order one thread's calls before
 //! the next one's, whichever threads they come from.
 //!
+//! **The owner thread's calls take no atomic read-modify-write.** A locked
+//! instruction costs more than the rest of a one-value `fmi2GetReal`
+//! (about 10 ns of a 16 ns `fmi2SetReal` on the 2-core Xeon VM), and masters
+//! make every call of an instance from one thread. So a slot is *biased* to
+//! the thread of its last swapped call ([`thread_key`]): that thread enters
+//! by plain stores, marking the slot busy and then checking that the bias
+//! still holds. Any other thread takes the swap and, to enter, *revokes* the
+//! bias: it clears the owner, runs a process-wide memory barrier
+//! ([`barrier::heavy`]: `membarrier` on Linux, `FlushProcessWriteBuffers` on
+//! Windows), and then reads the busy mark, which is now either visible (the
+//! owner is inside a call: refused as in use) or, if not, the owner's next
+//! check sees the cleared bias and takes the swap. This is the asymmetric
+//! Dekker handshake of biased locking. A bias moves at most [`MOVES`] times
+//! per instance, so a master that alternates threads pays the barrier (about
+//! 2 µs) a bounded number of times and then the swap on every call. Where
+//! no such barrier exists (or the kernel refuses it) slots are never biased.
+//!
 //! **FMU states.** A state handle is a token, never an address: a number in
 //! a range no user-space pointer has, looked up in a table before use, and
 //! never reused. So stale, foreign and bogus handles are always told apart
@@ -37,7 +54,8 @@ use fmu_model::Model;
 use std::collections::HashMap;
 use std::ffi::c_void;
 use std::marker::PhantomData;
-use std::sync::atomic::{AtomicPtr, AtomicU8, AtomicU64, AtomicUsize, Ordering::*};
+use std::ptr::NonNull;
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU8, AtomicU64, AtomicUsize, Ordering::*, compiler_fence};
 use std::sync::{Mutex, MutexGuard};
 
 /// How many instances of one layer can be alive at once in one process
@@ -50,6 +68,10 @@ const NAME: usize = 64;
 const FREE: u8 = 0;
 const CLAIMED: u8 = 1;
 const LIVE: u8 = 2;
+
+/// How often the bias of one instance may move to another thread; after
+/// that the instance is entered by the swap alone.
+pub const MOVES: u8 = 2;
 
 /// Instance ids, never reused (shared by the layers of one binary).
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
@@ -71,8 +93,17 @@ pub const fn tag_of(guid: &str) -> u32 {
 /// checked with a mask).
 #[repr(C, align(128))]
 pub struct Slot {
-    /// The instance; null while a call holds it, or when the slot is not live.
+    /// The instance; null while a swapped call holds it, or when the slot is not live.
     inst: AtomicPtr<c_void>,
+    /// The instance again, for the owner thread's entry (`inst` may be null
+    /// for a moment while another thread revokes the bias).
+    ptr: AtomicPtr<c_void>,
+    /// The thread the slot is biased to ([`thread_key`]), 0 if none.
+    owner: AtomicUsize,
+    /// Set while a call holds the instance (by either entry).
+    busy: AtomicBool,
+    /// How often the bias was revoked.
+    moves: AtomicU8,
     /// FREE, CLAIMED (being registered) or LIVE.
     state: AtomicU8,
     /// The instance's id (the owner of its FMU states).
@@ -88,6 +119,10 @@ impl Slot {
     const fn new() -> Self {
         Self {
             inst: AtomicPtr::new(std::ptr::null_mut()),
+            ptr: AtomicPtr::new(std::ptr::null_mut()),
+            owner: AtomicUsize::new(0),
+            busy: AtomicBool::new(false),
+            moves: AtomicU8::new(0),
             state: AtomicU8::new(FREE),
             id: AtomicU64::new(0),
             logger: AtomicUsize::new(0),
@@ -110,13 +145,33 @@ pub enum Refusal {
 /// pointer, taken out of the slot. Give it back with [`Slot::release`] or
 /// [`Slot::unregister`].
 #[must_use]
-pub struct Held(*mut c_void);
+pub struct Held(NonNull<c_void>);
 
 impl Held {
+    /// The instance of a swapped call.
+    #[inline(always)]
+    fn swapped(p: NonNull<c_void>) -> Self {
+        Self(p)
+    }
+
+    /// The instance of a call of the owner thread: tagged in the low bit
+    /// (an instance is a box of at least 2-byte alignment), so that the
+    /// whole is one register.
+    #[inline(always)]
+    fn biased(p: NonNull<c_void>) -> Self {
+        Self(p.map_addr(|a| a | 1))
+    }
+
     /// The instance (as registered).
     #[inline(always)]
     pub fn ptr(&self) -> *mut c_void {
-        self.0
+        self.0.as_ptr().map_addr(|a| a & !1)
+    }
+
+    /// Whether the call entered without the swap (the slot is biased to its thread).
+    #[inline(always)]
+    pub fn is_biased(&self) -> bool {
+        self.0.addr().get() & 1 == 1
     }
 }
 
@@ -124,17 +179,61 @@ impl Slot {
     /// Take the instance for one call.
     #[inline(always)]
     pub fn try_enter(&self) -> Result<Held, Refusal> {
-        let p = self.inst.swap(std::ptr::null_mut(), Acquire);
-        if p.is_null() {
-            return Err(self.why_not());
+        let me = thread_key();
+        if self.owner.load(Relaxed) == me && !self.busy.load(Relaxed) {
+            self.busy.store(true, Relaxed);
+            // The hardware may still reorder this load before the store: a
+            // revoking thread's barrier (`barrier::heavy`) orders them.
+            compiler_fence(SeqCst);
+            if self.owner.load(Relaxed) == me {
+                // SAFETY: `ptr` is the registered (non-null) instance while the slot is live.
+                return Ok(Held::biased(unsafe { NonNull::new_unchecked(self.ptr.load(Relaxed)) }));
+            }
+            self.busy.store(false, Release);
         }
-        Ok(Held(p))
+        self.enter_swapped()
+    }
+
+    /// Take the instance by the swap, revoking another thread's bias.
+    #[inline(never)]
+    fn enter_swapped(&self) -> Result<Held, Refusal> {
+        let Some(p) = NonNull::new(self.inst.swap(std::ptr::null_mut(), Acquire)) else {
+            return Err(self.why_not());
+        };
+        let owner = self.owner.load(Relaxed);
+        if owner != 0 && owner != thread_key() {
+            self.owner.store(0, Relaxed);
+            self.moves.store(self.moves.load(Relaxed).saturating_add(1), Relaxed);
+            barrier::heavy();
+        }
+        // Set: a call of the owner in progress (on its thread: re-entered).
+        if self.busy.load(Acquire) {
+            self.inst.store(p.as_ptr(), Release);
+            return Err(Refusal::InUse);
+        }
+        self.busy.store(true, Relaxed);
+        Ok(Held::swapped(p))
     }
 
     /// End a call that holds the slot: the instance goes back.
     #[inline(always)]
     pub fn release(&self, held: Held) {
-        self.inst.store(held.0, Release);
+        if held.is_biased() {
+            self.busy.store(false, Release);
+        } else {
+            self.release_swapped(held.ptr());
+        }
+    }
+
+    /// End a swapped call: bias the slot to this thread if it may be, and
+    /// put the instance back.
+    #[inline(never)]
+    fn release_swapped(&self, p: *mut c_void) {
+        if self.owner.load(Relaxed) == 0 && self.moves.load(Relaxed) < MOVES && barrier::available() {
+            self.owner.store(thread_key(), Relaxed);
+        }
+        self.busy.store(false, Relaxed);
+        self.inst.store(p, Release);
     }
 
     /// Why the slot had no instance to take.
@@ -166,10 +265,21 @@ impl Slot {
     /// Unregister the instance of a held slot (FreeInstance) and return it;
     /// the slot is free for a new instance.
     pub fn unregister(&self, held: Held) -> *mut c_void {
-        // The pointer stays null (taken by `held`); then the slot is freed.
+        if held.is_biased() {
+            // Take the pointer out too: a revoking thread that holds it for a
+            // moment sees the busy mark and puts it back.
+            while self.inst.swap(std::ptr::null_mut(), Acquire).is_null() {
+                std::hint::spin_loop();
+            }
+        }
+        // The pointer stays null; then the slot is freed.
+        self.ptr.store(std::ptr::null_mut(), Relaxed);
+        self.owner.store(0, Relaxed);
+        self.moves.store(0, Relaxed);
+        self.busy.store(false, Relaxed);
         self.logger.store(0, Relaxed);
         self.state.store(FREE, Release);
-        held.0
+        held.ptr()
     }
 }
 
@@ -212,8 +322,8 @@ impl Registry {
         }
     }
 
-    /// Register a new instance `inst`: its id and its component, or None if
-    /// every slot is taken.
+    /// Register a new instance `inst` (non-null, 2-byte aligned at least):
+    /// its id and its component, or None if every slot is taken.
     pub fn register(
         &'static self,
         inst: *mut c_void,
@@ -221,6 +331,10 @@ impl Registry {
         env: *mut c_void,
         name: &str,
     ) -> Option<(u64, *mut c_void)> {
+        // The low bit tags a biased hold (`Held`); null is never live.
+        if inst.is_null() || inst.addr() & 1 == 1 {
+            return None;
+        }
         let start = self.cursor.load(Relaxed);
         for k in 0..SLOTS {
             let i = (start + k) % SLOTS;
@@ -236,12 +350,129 @@ impl Registry {
             for (j, b) in slot.name.iter().enumerate() {
                 b.store(if j < NAME - 1 { bytes.get(j).copied().unwrap_or(0) } else { 0 }, Relaxed);
             }
+            slot.ptr.store(inst, Relaxed);
             slot.state.store(LIVE, Release);
             slot.inst.store(inst, Release);
             self.cursor.store(i + 1, Relaxed);
             return Some((id, std::ptr::without_provenance_mut((slot as *const Slot).expose_provenance())));
         }
         None
+    }
+}
+
+/// The calling thread, as a number that is never 0 and differs between
+/// live threads: the thread pointer where it is one instruction away (a
+/// thread that has ended may leave its number to a new one, which then
+/// inherits a bias: harmless, as the old thread makes no more calls).
+#[inline(always)]
+pub fn thread_key() -> usize {
+    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+    {
+        let k: usize;
+        // SAFETY: the x86-64 ELF TLS ABI keeps the thread control block's
+        // own address in its first word, at %fs:0.
+        unsafe {
+            std::arch::asm!("mov {}, qword ptr fs:[0]", out(reg) k, options(nostack, readonly, preserves_flags, pure))
+        };
+        k
+    }
+    #[cfg(all(target_arch = "x86_64", target_os = "windows"))]
+    {
+        let k: usize;
+        // SAFETY: on Windows x64 %gs:0x30 holds the thread environment block's own address.
+        unsafe {
+            std::arch::asm!("mov {}, qword ptr gs:[0x30]", out(reg) k, options(nostack, readonly, preserves_flags, pure))
+        };
+        k
+    }
+    #[cfg(all(target_arch = "aarch64", target_os = "linux"))]
+    {
+        let k: usize;
+        // SAFETY: reads the thread pointer register, which the C library sets per thread.
+        unsafe { std::arch::asm!("mrs {}, tpidr_el0", out(reg) k, options(nomem, nostack, preserves_flags, pure)) };
+        k
+    }
+    #[cfg(not(any(
+        all(target_arch = "x86_64", any(target_os = "linux", target_os = "windows")),
+        all(target_arch = "aarch64", target_os = "linux")
+    )))]
+    {
+        thread_local!(static KEY: u8 = const { 0 });
+        KEY.with(|k| k as *const u8 as usize)
+    }
+}
+
+/// The process-wide memory barrier that revokes a bias: when it returns,
+/// every store another thread made before it is visible here, and every
+/// load another thread makes after it sees the stores made here before it.
+pub mod barrier {
+    #[cfg(target_os = "linux")]
+    mod sys {
+        use std::sync::atomic::{AtomicU8, Ordering::*};
+
+        const PRIVATE_EXPEDITED: libc::c_long = 1 << 3;
+        const REGISTER_PRIVATE_EXPEDITED: libc::c_long = 1 << 4;
+        /// 0: not asked yet, 1: registered, 2: refused.
+        static STATE: AtomicU8 = AtomicU8::new(0);
+
+        pub fn available() -> bool {
+            match STATE.load(Acquire) {
+                1 => true,
+                2 => false,
+                _ => {
+                    // SAFETY: membarrier takes two integers and touches no memory of ours.
+                    let ok = unsafe { libc::syscall(libc::SYS_membarrier, REGISTER_PRIVATE_EXPEDITED, 0) } == 0;
+                    STATE.store(if ok { 1 } else { 2 }, Release);
+                    ok
+                }
+            }
+        }
+
+        pub fn heavy() {
+            // Registered before any slot was biased (`available`), so this
+            // cannot fail with EPERM; EINTR is not among its errors.
+            // SAFETY: as above.
+            unsafe { libc::syscall(libc::SYS_membarrier, PRIVATE_EXPEDITED, 0) };
+        }
+    }
+
+    #[cfg(target_os = "windows")]
+    mod sys {
+        #[link(name = "kernel32")]
+        unsafe extern "system" {
+            fn FlushProcessWriteBuffers();
+        }
+
+        pub fn available() -> bool {
+            true
+        }
+
+        pub fn heavy() {
+            // SAFETY: no arguments, no memory of ours.
+            unsafe { FlushProcessWriteBuffers() }
+        }
+    }
+
+    #[cfg(not(any(target_os = "linux", target_os = "windows")))]
+    mod sys {
+        pub fn available() -> bool {
+            false
+        }
+
+        pub fn heavy() {}
+    }
+
+    /// Whether this process can run the barrier (asked of the kernel once).
+    pub fn available() -> bool {
+        sys::available()
+    }
+
+    /// Run the barrier (only after [`available`] said yes).
+    pub fn heavy() {
+        use std::sync::atomic::{Ordering::SeqCst, fence};
+        fence(SeqCst);
+        sys::heavy();
+        fence(SeqCst);
     }
 }
 
@@ -548,6 +779,161 @@ mod tests {
         let held = slot.try_enter().unwrap();
         assert_eq!(slot.unregister(held), p);
         assert_eq!(slot.try_enter().err(), Some(Refusal::Unknown));
+    }
+
+    /// A registered slot of `REG` with a fresh instance.
+    fn live_slot(name: &str) -> (&'static Slot, *mut c_void) {
+        let p = Box::into_raw(Box::new(0u64)).cast::<c_void>();
+        let (_, c) = REG.register(p, 0, std::ptr::null_mut(), name).unwrap();
+        (REG.slot_of(c).unwrap(), p)
+    }
+
+    fn free(slot: &'static Slot) {
+        let held = slot.try_enter().unwrap();
+        // SAFETY: boxed in `live_slot`.
+        drop(unsafe { Box::from_raw(slot.unregister(held).cast::<u64>()) });
+    }
+
+    /// Enter from another thread, run `inside` with the call held, release.
+    fn from_another_thread(slot: &'static Slot, inside: impl FnOnce() + Send) -> Result<bool, Refusal> {
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                let held = slot.try_enter()?;
+                let biased = held.is_biased();
+                inside();
+                slot.release(held);
+                Ok(biased)
+            })
+            .join()
+            .unwrap()
+        })
+    }
+
+    #[test]
+    fn the_thread_of_the_last_swapped_call_enters_without_the_swap() {
+        assert!(!cfg!(target_os = "linux") || barrier::available(), "membarrier refused: no slot is ever biased");
+        let (slot, p) = live_slot("bias");
+        let first = slot.try_enter().unwrap();
+        assert!(!first.is_biased(), "a new slot is biased to no thread");
+        slot.release(first);
+        let second = slot.try_enter().unwrap();
+        assert_eq!(second.is_biased(), barrier::available());
+        assert_eq!(second.ptr(), p);
+        // A callback of this call re-entering the instance is refused.
+        assert_eq!(slot.try_enter().err(), Some(Refusal::InUse));
+        // So is another thread, which revokes the bias on the way.
+        assert_eq!(from_another_thread(slot, || {}), Err(Refusal::InUse));
+        slot.release(second);
+        // Now the other thread gets it (swapped), and the bias moves to it.
+        assert_eq!(from_another_thread(slot, || {}), Ok(false));
+        assert_eq!(slot.moves.load(Relaxed), 1, "one revocation (the refused call's)");
+        free(slot);
+    }
+
+    #[test]
+    fn a_bias_moves_a_bounded_number_of_times() {
+        let (slot, _) = live_slot("moves");
+        // This thread and a second one, alive throughout, take turns.
+        let (to_other, jobs) = std::sync::mpsc::channel::<()>();
+        let (done, results) = std::sync::mpsc::channel();
+        std::thread::scope(|s| {
+            s.spawn(move || {
+                for () in jobs {
+                    let held = slot.try_enter().unwrap();
+                    let biased = held.is_biased();
+                    slot.release(held);
+                    done.send(biased).unwrap();
+                }
+            });
+            let other = || {
+                to_other.send(()).unwrap();
+                results.recv().unwrap()
+            };
+            let here = || {
+                let held = slot.try_enter().unwrap();
+                let biased = held.is_biased();
+                slot.release(held);
+                biased
+            };
+            let on = barrier::available();
+            assert_eq!((here(), here()), (false, on), "biased to this thread after its first call");
+            assert_eq!((other(), other()), (false, on), "moved to the other thread (1 move)");
+            assert_eq!((here(), here()), (false, false), "a second move spends the budget of {MOVES}");
+            assert_eq!((other(), here(), other()), (false, false, false), "the swap is the one entry now");
+            drop(to_other);
+        });
+        free(slot);
+    }
+
+    #[test]
+    fn an_instance_freed_from_its_biased_thread_is_gone() {
+        let (slot, p) = live_slot("free");
+        slot.release(slot.try_enter().unwrap());
+        let held = slot.try_enter().unwrap();
+        assert_eq!(held.is_biased(), barrier::available());
+        assert_eq!(slot.unregister(held), p);
+        assert_eq!(slot.try_enter().err(), Some(Refusal::Unknown));
+        assert_eq!(from_another_thread(slot, || {}).err(), Some(Refusal::Unknown));
+        // SAFETY: boxed in `live_slot`.
+        drop(unsafe { Box::from_raw(p.cast::<u64>()) });
+    }
+
+    /// Two threads hammer one instance for a while with a non-atomic
+    /// read-modify-write inside each held call, the bias moving between them
+    /// (its budget reset): a lost update means two calls held it at once.
+    #[test]
+    fn two_threads_never_hold_one_instance_at_once() {
+        let (slot, p) = live_slot("race");
+        let counter = p as usize;
+        let (entered, biased) = (AtomicU64::new(0), AtomicU64::new(0));
+        let start = std::sync::Barrier::new(2);
+        let per_thread: Vec<u64> = std::thread::scope(|s| {
+            let threads: Vec<_> = (0..2)
+                .map(|_| {
+                    s.spawn(|| {
+                        let mut mine = 0;
+                        start.wait();
+                        let t0 = std::time::Instant::now();
+                        let mut k = 0u64;
+                        while t0.elapsed() < std::time::Duration::from_millis(150) {
+                            k += 1;
+                            if k % 16 == 0 {
+                                slot.moves.store(0, Relaxed);
+                            }
+                            let Ok(held) = slot.try_enter() else { continue };
+                            let c = std::ptr::with_exposed_provenance_mut::<u64>(counter);
+                            // SAFETY: the held instance is this call's alone (what is tested).
+                            unsafe {
+                                let n = c.read_volatile();
+                                // A window for the other thread to enter, if it could
+                                // (arithmetic: a PAUSE loop makes the VM deschedule).
+                                let mut w = 0u64;
+                                for i in 0..300 {
+                                    w = std::hint::black_box(w.wrapping_add(i));
+                                }
+                                c.write_volatile(n + 1 + (w & 0));
+                            }
+                            mine += 1;
+                            entered.fetch_add(1, Relaxed);
+                            biased.fetch_add(u64::from(held.is_biased()), Relaxed);
+                            slot.release(held);
+                        }
+                        mine
+                    })
+                })
+                .collect();
+            threads.into_iter().map(|t| t.join().unwrap()).collect()
+        });
+        let held = slot.try_enter().unwrap();
+        // SAFETY: held by this thread alone now.
+        let count = unsafe { *held.ptr().cast::<u64>() };
+        slot.release(held);
+        assert_eq!(count, entered.load(Relaxed), "two calls held the instance at once");
+        assert!(per_thread.iter().all(|n| *n > 100), "a thread barely entered: {per_thread:?}");
+        if barrier::available() {
+            assert!(biased.load(Relaxed) > 100, "the biased entry was barely taken: {}", biased.load(Relaxed));
+        }
+        free(slot);
     }
 
     #[test]
