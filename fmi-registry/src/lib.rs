@@ -179,6 +179,18 @@ impl Slot {
     /// Take the instance for one call.
     #[inline(always)]
     pub fn try_enter(&self) -> Result<Held, Refusal> {
+        match self.try_enter_biased() {
+            Some(held) => Ok(held),
+            None => self.enter_swapped(),
+        }
+    }
+
+    /// The owner thread's entry alone: the instance, or None if the slot
+    /// is not biased to this thread or is busy (nothing changed; the swap
+    /// of [`Slot::try_enter`] then decides). Without a call, so a caller
+    /// that leaves the rest to a path of its own out of line needs no frame.
+    #[inline(always)]
+    pub fn try_enter_biased(&self) -> Option<Held> {
         let me = thread_key();
         if self.owner.load(Relaxed) == me && !self.busy.load(Relaxed) {
             self.busy.store(true, Relaxed);
@@ -187,11 +199,11 @@ impl Slot {
             compiler_fence(SeqCst);
             if self.owner.load(Relaxed) == me {
                 // SAFETY: `ptr` is the registered (non-null) instance while the slot is live.
-                return Ok(Held::biased(unsafe { NonNull::new_unchecked(self.ptr.load(Relaxed)) }));
+                return Some(Held::biased(unsafe { NonNull::new_unchecked(self.ptr.load(Relaxed)) }));
             }
             self.busy.store(false, Release);
         }
-        self.enter_swapped()
+        None
     }
 
     /// Take the instance by the swap, revoking another thread's bias.
@@ -223,6 +235,14 @@ impl Slot {
         } else {
             self.release_swapped(held.ptr());
         }
+    }
+
+    /// End a call entered by [`Slot::try_enter_biased`] (the same as
+    /// [`Slot::release`] for it, without the test for a swapped call).
+    #[inline(always)]
+    pub fn release_biased(&self, held: Held) {
+        debug_assert!(held.is_biased());
+        self.busy.store(false, Release);
     }
 
     /// End a swapped call: bias the slot to this thread if it may be, and

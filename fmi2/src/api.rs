@@ -2,7 +2,9 @@
 //! arguments into safe values and runs inside [`guarded`].
 
 use super::fmu_state::{self, FmuState};
-use super::guard::{guarded, guarded_fast, slice_in, slice_out, str_arg, try_slice_in, try_slice_out, write_out};
+use super::guard::{
+    array_in, array_out, arrays_ok, guarded, guarded_biased, guarded_fast, slice_in, slice_out, str_arg, write_out,
+};
 use super::instance::Instance;
 use super::logger::Logger;
 use super::registry::{self, Refusal, Registered, SlotExt};
@@ -200,30 +202,37 @@ pub unsafe fn reset<M: Registered>(c: fmi2Component) -> fmi2Status {
 /// See [`guarded`]; `vr` and `v` must hold `n` elements.
 pub unsafe fn get_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
     // Outputs, read after every step (one call per value by many masters):
-    // the values as they are, with no frame; else the model's read, then
-    // the full path for the reason of a refusal (both out of line).
+    // on the instance's own thread the values as they are, with no frame;
+    // else, out of line, the model's read, then the full path for the
+    // reason of a refusal.
     let current = move |inst: &mut Instance<M>| {
-        // SAFETY: per the contract, the arrays hold n elements.
-        let (vr, v) = unsafe { (try_slice_in(vr, n)?, try_slice_out(v, n)?) };
+        if !arrays_ok(vr, v, n) {
+            return None;
+        }
+        // SAFETY: not null (checked); per the contract, the arrays hold n elements.
+        let (vr, v) = unsafe { (array_in(vr, n), array_out(v, n)) };
         inst.model.read_current(vr, v).then_some(fmi2Status::fmi2OK)
     };
     // SAFETY: the caller's contract.
-    match unsafe { guarded_fast::<M>(c, "fmi2GetReal", state::GET, current) } {
+    match unsafe { guarded_biased::<M>(c, "fmi2GetReal", state::GET, current) } {
         Some(status) => status,
         None => unsafe { get_real_computed::<M>(c, vr, n, v) },
     }
 }
 
-/// [`get_real`] of values the model computes first.
+/// [`get_real`] from any thread, of values the model may compute first.
 ///
 /// # Safety
 /// As for [`get_real`].
 #[inline(never)]
 unsafe fn get_real_computed<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
     let fast = move |inst: &mut Instance<M>| {
-        // SAFETY: per the contract, the arrays hold n elements.
-        let (vr, v) = unsafe { (try_slice_in(vr, n)?, try_slice_out(v, n)?) };
-        inst.model.get_reals(vr, v).is_ok().then_some(fmi2Status::fmi2OK)
+        if !arrays_ok(vr, v, n) {
+            return None;
+        }
+        // SAFETY: not null (checked); per the contract, the arrays hold n elements.
+        let (vr, v) = unsafe { (array_in(vr, n), array_out(v, n)) };
+        (inst.model.read_current(vr, v) || inst.model.get_reals(vr, v).is_ok()).then_some(fmi2Status::fmi2OK)
     };
     // SAFETY: the caller's contract.
     match unsafe { guarded_fast::<M>(c, "fmi2GetReal", state::GET, fast) } {
@@ -242,14 +251,19 @@ unsafe fn get_real_computed<M: Registered>(c: fmi2Component, vr: *const u32, n: 
 /// # Safety
 /// See [`guarded`]; `vr` and `v` must hold `n` elements.
 pub unsafe fn set_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status {
-    // Inputs, set before every step: the model's fast path, or the full one.
+    // Inputs, set before every step: on the instance's own thread the
+    // model's fast path, with no frame; else, out of line, the same from any
+    // thread, then the full path.
     let fast = move |inst: &mut Instance<M>| {
-        // SAFETY: per the contract, the arrays hold n elements.
-        let (vr, v) = unsafe { (try_slice_in(vr, n)?, try_slice_in(v, n)?) };
+        if !arrays_ok(vr, v, n) {
+            return None;
+        }
+        // SAFETY: not null (checked); per the contract, the arrays hold n elements.
+        let (vr, v) = unsafe { (array_in(vr, n), array_in(v, n)) };
         inst.model.set_inputs(vr, v).then_some(fmi2Status::fmi2OK)
     };
     // SAFETY: the caller's contract.
-    match unsafe { guarded_fast::<M>(c, "fmi2SetReal", state::SET_REAL, fast) } {
+    match unsafe { guarded_biased::<M>(c, "fmi2SetReal", state::SET_REAL, fast) } {
         Some(status) => status,
         None => unsafe { set_real_checked::<M>(c, vr, n, v) },
     }
@@ -261,11 +275,23 @@ pub unsafe fn set_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize
 /// As for [`set_real`].
 #[inline(never)]
 unsafe fn set_real_checked<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status {
-    unsafe {
-        guarded::<M>(c, "fmi2SetReal", state::SET_REAL, |inst| {
-            inst.set_real(slice_in(vr, n, "vr[]")?, slice_in(v, n, "value[]")?)?;
-            OK
-        })
+    let fast = move |inst: &mut Instance<M>| {
+        if !arrays_ok(vr, v, n) {
+            return None;
+        }
+        // SAFETY: not null (checked); per the contract, the arrays hold n elements.
+        let (vr, v) = unsafe { (array_in(vr, n), array_in(v, n)) };
+        inst.model.set_inputs(vr, v).then_some(fmi2Status::fmi2OK)
+    };
+    // SAFETY: the caller's contract.
+    match unsafe { guarded_fast::<M>(c, "fmi2SetReal", state::SET_REAL, fast) } {
+        Some(status) => status,
+        None => unsafe {
+            guarded::<M>(c, "fmi2SetReal", state::SET_REAL, |inst| {
+                inst.set_real(slice_in(vr, n, "vr[]")?, slice_in(v, n, "value[]")?)?;
+                OK
+            })
+        },
     }
 }
 

@@ -77,17 +77,77 @@ pub unsafe fn guarded_fast<M: Registered>(
     let slot = registry::slot_of::<M>(c)?;
     let held = slot.try_hold::<M>().ok()?;
     // SAFETY: held by this call; the reference ends before the release.
-    let inst = unsafe { slot.instance::<M>(&held) };
-    let done = if allowed.kind().is_none_or(|k| k == inst.kind) && allowed.contains(inst.state) {
-        match catch_unwind(AssertUnwindSafe(|| fast(&mut *inst))) {
-            Ok(done) => done,
-            Err(panic) => Some(panicked(inst, func, panic.as_ref())),
-        }
-    } else {
-        None
-    };
+    let done = run_fast(unsafe { slot.instance::<M>(&held) }, func, allowed, fast);
     slot.release(held);
     done
+}
+
+/// [`guarded_fast`] on the thread the instance's slot is biased to, and
+/// None on any other (as for a declining `fast`): with no call but to
+/// `fast`, so the caller's fast path needs no frame; its out-of-line path
+/// takes [`guarded_fast`] or [`guarded`].
+///
+/// # Safety
+/// As for [`guarded`].
+#[inline(always)]
+pub unsafe fn guarded_biased<M: Registered>(
+    c: fmi2Component,
+    func: &'static str,
+    allowed: Allowed,
+    fast: impl FnOnce(&mut Instance<M>) -> Option<fmi2Status>,
+) -> Option<fmi2Status> {
+    let slot = registry::slot_of::<M>(c)?;
+    let held = slot.try_hold_biased::<M>()?;
+    // SAFETY: held by this call; the reference ends before the release.
+    let done = run_fast(unsafe { slot.instance::<M>(&held) }, func, allowed, fast);
+    slot.release_biased(held);
+    done
+}
+
+/// `fast` on a held instance, if its kind and state allow the call.
+#[inline(always)]
+fn run_fast<M: Registered>(
+    inst: &mut Instance<M>,
+    func: &'static str,
+    allowed: Allowed,
+    fast: impl FnOnce(&mut Instance<M>) -> Option<fmi2Status>,
+) -> Option<fmi2Status> {
+    if !(allowed.kind().is_none_or(|k| k == inst.kind) && allowed.contains(inst.state)) {
+        return None;
+    }
+    match catch_unwind(AssertUnwindSafe(|| fast(&mut *inst))) {
+        Ok(done) => done,
+        Err(panic) => Some(panicked(inst, func, panic.as_ref())),
+    }
+}
+
+/// Whether two arrays of `n` elements, one of `A` and one of `B`, may be
+/// taken as slices (both non-null when `n > 0`): one test for the pair,
+/// the fast paths' version of [`slice_in`] and [`slice_out`].
+#[inline(always)]
+pub fn arrays_ok<A, B>(a: *const A, b: *const B, n: usize) -> bool {
+    let max = isize::MAX as usize / size_of::<A>().max(size_of::<B>()).max(1);
+    n == 0 || !(a.is_null() | b.is_null() | (n > max))
+}
+
+/// A slice of `n` elements at `p`, which [`arrays_ok`] accepted.
+///
+/// # Safety
+/// `p` must point to `n` valid elements if `n > 0`.
+#[inline(always)]
+pub unsafe fn array_in<'a, T>(p: *const T, n: usize) -> &'a [T] {
+    // SAFETY: the caller's contract; an empty slice needs a dangling pointer, not `p`.
+    if n == 0 { &[] } else { unsafe { std::slice::from_raw_parts(p, n) } }
+}
+
+/// A mutable slice of `n` elements at `p`, which [`arrays_ok`] accepted.
+///
+/// # Safety
+/// `p` must point to `n` writable elements if `n > 0`.
+#[inline(always)]
+pub unsafe fn array_out<'a, T>(p: *mut T, n: usize) -> &'a mut [T] {
+    // SAFETY: the caller's contract.
+    if n == 0 { &mut [] } else { unsafe { std::slice::from_raw_parts_mut(p, n) } }
 }
 
 // The refusals, out of line and cold: every export inlines `guarded`, and
@@ -282,16 +342,11 @@ mod tests {
         seen
     }
 
+    /// fmi2SetReal of one input, as exported: the biased fast path, the
+    /// fast path from any thread, then the full path.
     fn set(c: fmi2Component, value: f64) -> fmi2Status {
-        let fast = |i: &mut Instance<Panicky>| i.model.set_inputs(&[1], &[value]).then_some(fmi2Status::fmi2OK);
-        // SAFETY: any `c` is allowed.
-        unsafe {
-            guarded_fast::<Panicky>(c, "fmi2SetReal", st::SET_REAL, fast).unwrap_or_else(|| {
-                guarded::<Panicky>(c, "fmi2SetReal", st::SET_REAL, |i| {
-                    i.set_real(&[1], &[value]).map(|_| fmi2Status::fmi2OK)
-                })
-            })
-        }
+        // SAFETY: any `c` is allowed; one value reference and one value.
+        unsafe { crate::api::set_real::<Panicky>(c, &1, 1, &value) }
     }
 
     #[test]
@@ -325,10 +380,13 @@ mod tests {
     #[test]
     fn a_call_from_inside_a_call_is_refused() {
         let c = instance();
-        // SAFETY: `c` is a live instance; the inner call re-enters it.
-        let inner = unsafe { guarded::<Panicky>(c, "fmi2DoStep", st::ANY_BUT_FATAL, |_| Ok(set(c, 1.0))) };
-        assert_eq!(inner, fmi2Status::fmi2Error);
-        assert_eq!(seen(c), (0, State::StepComplete), "the refused inner call changed the instance");
+        // Entered by the swap (a new slot), then by the bias to this thread.
+        for entry in ["swapped", "biased"] {
+            // SAFETY: `c` is a live instance; the inner call re-enters it.
+            let inner = unsafe { guarded::<Panicky>(c, "fmi2DoStep", st::ANY_BUT_FATAL, |_| Ok(set(c, 1.0))) };
+            assert_eq!(inner, fmi2Status::fmi2Error, "{entry}");
+            assert_eq!(seen(c), (0, State::StepComplete), "{entry}: the refused inner call changed the instance");
+        }
         // SAFETY: a live instance, freed once.
         unsafe { crate::api::free_instance::<Panicky>(c) };
     }

@@ -45,6 +45,8 @@ pub fn slot_of<M: Registered>(c: fmi2Component) -> Option<&'static Slot> {
 pub trait SlotExt {
     /// Take the instance for one call, or the reason why not (nothing logged: see [`refused`]).
     fn try_hold<M: Model>(&'static self) -> Result<Held, Refusal>;
+    /// Take the instance on the thread the slot is biased to, without a call; else None.
+    fn try_hold_biased<M: Model>(&'static self) -> Option<Held>;
     /// The instance of the slot, for the duration of a call that holds it.
     ///
     /// # Safety
@@ -60,6 +62,11 @@ impl SlotExt for Slot {
     #[inline(always)]
     fn try_hold<M: Model>(&'static self) -> Result<Held, Refusal> {
         self.try_enter()
+    }
+
+    #[inline(always)]
+    fn try_hold_biased<M: Model>(&'static self) -> Option<Held> {
+        self.try_enter_biased()
     }
 
     #[inline(always)]
