@@ -39,7 +39,8 @@
 //! Dekker handshake of biased locking. A bias moves at most [`MOVES`] times
 //! per instance, so a master that alternates threads pays the barrier (about
 //! 2 µs) a bounded number of times and then the swap on every call. Where
-//! no such barrier exists (or the kernel refuses it) slots are never biased.
+//! no such barrier exists (the kernel refuses it, or under Wine, whose
+//! barrier is no barrier) slots are never biased.
 //!
 //! **FMU states.** A state handle is a token, never an address: a number in
 //! a range no user-space pointer has, looked up in a table before use, and
@@ -458,13 +459,36 @@ pub mod barrier {
 
     #[cfg(target_os = "windows")]
     mod sys {
+        use std::ffi::c_void;
+        use std::sync::atomic::{AtomicU8, Ordering::*};
+
         #[link(name = "kernel32")]
         unsafe extern "system" {
             fn FlushProcessWriteBuffers();
+            fn GetModuleHandleA(name: *const u8) -> *mut c_void;
+            fn GetProcAddress(module: *mut c_void, name: *const u8) -> *mut c_void;
         }
 
+        /// 0: not asked yet, 1: a real barrier, 2: none.
+        static STATE: AtomicU8 = AtomicU8::new(0);
+
+        /// Windows' barrier is an IPI to every processor running a thread of
+        /// the process. Wine's (8.0) returns without one, so under Wine
+        /// (its ntdll exports `wine_get_version`) no slot is biased.
         pub fn available() -> bool {
-            true
+            match STATE.load(Acquire) {
+                1 => true,
+                2 => false,
+                _ => {
+                    // SAFETY: NUL-terminated names; a null module is not looked into.
+                    let wine = unsafe {
+                        let ntdll = GetModuleHandleA(c"ntdll.dll".as_ptr().cast());
+                        !ntdll.is_null() && !GetProcAddress(ntdll, c"wine_get_version".as_ptr().cast()).is_null()
+                    };
+                    STATE.store(if wine { 2 } else { 1 }, Release);
+                    !wine
+                }
+            }
         }
 
         pub fn heavy() {
@@ -846,7 +870,8 @@ mod tests {
         slot.release(second);
         // Now the other thread gets it (swapped), and the bias moves to it.
         assert_eq!(from_another_thread(slot, || {}), Ok(false));
-        assert_eq!(slot.moves.load(Relaxed), 1, "one revocation (the refused call's)");
+        let revoked = u8::from(barrier::available());
+        assert_eq!(slot.moves.load(Relaxed), revoked, "one revocation (the refused call's), if biased");
         free(slot);
     }
 

@@ -152,6 +152,11 @@ const WINESERVER: &str = "/usr/lib/wine/wineserver";
 /// when the suites are renamed.
 pub(crate) const EMULATED_TESTS: &[&str] = &["c_abi", "bad_input", "fmu_state", "conformance"];
 
+/// Unit tests of workspace libraries run there too (the package, its lib
+/// target's name): the instance registry's thread-pointer keys and barriers
+/// differ per platform.
+const EMULATED_UNIT_TESTS: &[(&str, &str)] = &[("fmi-registry", "fmi_registry")];
+
 /// Random call sequences per FMU in the emulated conformance suite
 /// (`CONFORMANCE_SEQUENCES`; the native run does more, see tests/conformance/random).
 const EMULATED_RANDOM_SEQUENCES: &str = "300";
@@ -866,7 +871,8 @@ fn scenario_output(ws: &Workspace, runner: Runner, program: &Path, library: &Pat
 
 /// `cargo xtask test`'s emulated step: for every cross platform among
 /// `platforms`, the suites of [`EMULATED_TESTS`] built for the target and run
-/// on its runner against the staged (packed) QuarterCar binary, then the fixed
+/// on its runner against the staged (packed) QuarterCar binary (and the unit
+/// tests of [`EMULATED_UNIT_TESTS`]), then the fixed
 /// scenario compared bit for bit with the host's run.
 pub(crate) fn emulated_tests(ws: &Workspace, platforms: &[&Platform], model_identifier: &str) -> Result<()> {
     let host = host();
@@ -891,6 +897,15 @@ pub(crate) fn emulated_tests(ws: &Workspace, platforms: &[&Platform], model_iden
             build.args(["--test", test]);
         }
         let tests = build_executables(&mut build)?;
+        for (package, lib) in EMULATED_UNIT_TESTS {
+            let mut build = platform.cross_cargo_command(ws, "test");
+            build.args(["--no-run", "--package", package, "--lib"]);
+            let exe = find_executable(&build_executables(&mut build)?, lib)?;
+            let mut cmd = runner_command(ws, platform.runner, &exe)?;
+            cmd.current_dir(&ws.root);
+            let passed = run_tests(&mut cmd).map_err(|e| format!("{package} on {}: {e}", platform.fmi2_dir))?;
+            eprintln!("xtask: {}: {package} (unit tests): {passed} tests passed", platform.fmi2_dir);
+        }
         let mut build = platform.cross_cargo_command(ws, "build");
         build.args(["--package", "quartercar", "--example", SCENARIO]);
         let scenario = find_executable(&build_executables(&mut build)?, SCENARIO)?;
