@@ -429,24 +429,19 @@ pub fn thread_key() -> usize {
 pub mod barrier {
     #[cfg(target_os = "linux")]
     mod sys {
-        use std::sync::atomic::{AtomicU8, Ordering::*};
+        use std::sync::atomic::AtomicU8;
 
         const PRIVATE_EXPEDITED: libc::c_long = 1 << 3;
         const REGISTER_PRIVATE_EXPEDITED: libc::c_long = 1 << 4;
-        /// 0: not asked yet, 1: registered, 2: refused.
+        /// Registered ([`super::asked_once`]).
         static STATE: AtomicU8 = AtomicU8::new(0);
 
         pub fn available() -> bool {
-            match STATE.load(Acquire) {
-                1 => true,
-                2 => false,
-                _ => {
-                    // SAFETY: membarrier takes two integers and touches no memory of ours.
-                    let ok = unsafe { libc::syscall(libc::SYS_membarrier, REGISTER_PRIVATE_EXPEDITED, 0) } == 0;
-                    STATE.store(if ok { 1 } else { 2 }, Release);
-                    ok
-                }
-            }
+            // SAFETY: membarrier takes two integers and touches no memory of ours.
+            super::asked_once(
+                &STATE,
+                || unsafe { libc::syscall(libc::SYS_membarrier, REGISTER_PRIVATE_EXPEDITED, 0) } == 0,
+            )
         }
 
         pub fn heavy() {
@@ -460,7 +455,7 @@ pub mod barrier {
     #[cfg(target_os = "windows")]
     mod sys {
         use std::ffi::c_void;
-        use std::sync::atomic::{AtomicU8, Ordering::*};
+        use std::sync::atomic::AtomicU8;
 
         #[link(name = "kernel32")]
         unsafe extern "system" {
@@ -469,26 +464,21 @@ pub mod barrier {
             fn GetProcAddress(module: *mut c_void, name: *const u8) -> *mut c_void;
         }
 
-        /// 0: not asked yet, 1: a real barrier, 2: none.
+        /// A real barrier, not Wine's ([`super::asked_once`]).
         static STATE: AtomicU8 = AtomicU8::new(0);
 
         /// Windows' barrier is an IPI to every processor running a thread of
         /// the process. Wine's (8.0) returns without one, so under Wine
         /// (its ntdll exports `wine_get_version`) no slot is biased.
         pub fn available() -> bool {
-            match STATE.load(Acquire) {
-                1 => true,
-                2 => false,
-                _ => {
-                    // SAFETY: NUL-terminated names; a null module is not looked into.
-                    let wine = unsafe {
-                        let ntdll = GetModuleHandleA(c"ntdll.dll".as_ptr().cast());
-                        !ntdll.is_null() && !GetProcAddress(ntdll, c"wine_get_version".as_ptr().cast()).is_null()
-                    };
-                    STATE.store(if wine { 2 } else { 1 }, Release);
-                    !wine
-                }
-            }
+            super::asked_once(&STATE, || {
+                // SAFETY: NUL-terminated names; a null module is not looked into.
+                let wine = unsafe {
+                    let ntdll = GetModuleHandleA(c"ntdll.dll".as_ptr().cast());
+                    !ntdll.is_null() && !GetProcAddress(ntdll, c"wine_get_version".as_ptr().cast()).is_null()
+                };
+                !wine
+            })
         }
 
         pub fn heavy() {
@@ -504,6 +494,21 @@ pub mod barrier {
         }
 
         pub fn heavy() {}
+    }
+
+    /// `ask()`, remembered in `state` (0: not asked yet, 1: yes, 2: no).
+    #[cfg(any(target_os = "linux", target_os = "windows"))]
+    fn asked_once(state: &std::sync::atomic::AtomicU8, ask: impl FnOnce() -> bool) -> bool {
+        use std::sync::atomic::Ordering::*;
+        match state.load(Acquire) {
+            1 => true,
+            2 => false,
+            _ => {
+                let yes = ask();
+                state.store(if yes { 1 } else { 2 }, Release);
+                yes
+            }
+        }
     }
 
     /// Whether this process can run the barrier (asked of the kernel once).

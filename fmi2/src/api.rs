@@ -196,6 +196,40 @@ pub unsafe fn reset<M: Registered>(c: fmi2Component) -> fmi2Status {
     unsafe { guarded::<M>(c, "fmi2Reset", state::ANY_BUT_FATAL, |i| i.reset().and(OK)) }
 }
 
+/// A fast path's read of `n` values into `v` by `read` (None: declined, or
+/// an array NULL).
+///
+/// # Safety
+/// `vr` and `v` must hold `n` elements.
+#[inline(always)]
+unsafe fn reads(
+    vr: *const u32,
+    n: usize,
+    v: *mut f64,
+    read: impl FnOnce(&[u32], &mut [f64]) -> bool,
+) -> Option<fmi2Status> {
+    if !arrays_ok(vr, v, n) {
+        return None;
+    }
+    // SAFETY: not null (checked); the caller's contract.
+    let (vr, v) = unsafe { (array_in(vr, n), array_out(v, n)) };
+    read(vr, v).then_some(fmi2Status::fmi2OK)
+}
+
+/// The model's fast path of setting inputs (None: declined, or an array NULL).
+///
+/// # Safety
+/// `vr` and `v` must hold `n` elements.
+#[inline(always)]
+unsafe fn inputs_set<M: Registered>(inst: &mut Instance<M>, vr: *const u32, n: usize, v: *const f64) -> Option<fmi2Status> {
+    if !arrays_ok(vr, v, n) {
+        return None;
+    }
+    // SAFETY: not null (checked); the caller's contract.
+    let (vr, v) = unsafe { (array_in(vr, n), array_in(v, n)) };
+    inst.model.set_inputs(vr, v).then_some(fmi2Status::fmi2OK)
+}
+
 /// fmi2GetReal.
 ///
 /// # Safety
@@ -205,14 +239,8 @@ pub unsafe fn get_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize
     // on the instance's own thread the values as they are, with no frame;
     // else, out of line, the model's read, then the full path for the
     // reason of a refusal.
-    let current = move |inst: &mut Instance<M>| {
-        if !arrays_ok(vr, v, n) {
-            return None;
-        }
-        // SAFETY: not null (checked); per the contract, the arrays hold n elements.
-        let (vr, v) = unsafe { (array_in(vr, n), array_out(v, n)) };
-        inst.model.read_current(vr, v).then_some(fmi2Status::fmi2OK)
-    };
+    // SAFETY: per the contract, the arrays hold n elements.
+    let current = move |inst: &mut Instance<M>| unsafe { reads(vr, n, v, |vr, v| inst.model.read_current(vr, v)) };
     // SAFETY: the caller's contract.
     match unsafe { guarded_biased::<M>(c, "fmi2GetReal", state::GET, current) } {
         Some(status) => status,
@@ -226,13 +254,9 @@ pub unsafe fn get_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize
 /// As for [`get_real`].
 #[inline(never)]
 unsafe fn get_real_computed<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
-    let fast = move |inst: &mut Instance<M>| {
-        if !arrays_ok(vr, v, n) {
-            return None;
-        }
-        // SAFETY: not null (checked); per the contract, the arrays hold n elements.
-        let (vr, v) = unsafe { (array_in(vr, n), array_out(v, n)) };
-        (inst.model.read_current(vr, v) || inst.model.get_reals(vr, v).is_ok()).then_some(fmi2Status::fmi2OK)
+    // SAFETY: per the contract, the arrays hold n elements.
+    let fast = move |inst: &mut Instance<M>| unsafe {
+        reads(vr, n, v, |vr, v| inst.model.read_current(vr, v) || inst.model.get_reals(vr, v).is_ok())
     };
     // SAFETY: the caller's contract.
     match unsafe { guarded_fast::<M>(c, "fmi2GetReal", state::GET, fast) } {
@@ -254,14 +278,8 @@ pub unsafe fn set_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize
     // Inputs, set before every step: on the instance's own thread the
     // model's fast path, with no frame; else, out of line, the same from any
     // thread, then the full path.
-    let fast = move |inst: &mut Instance<M>| {
-        if !arrays_ok(vr, v, n) {
-            return None;
-        }
-        // SAFETY: not null (checked); per the contract, the arrays hold n elements.
-        let (vr, v) = unsafe { (array_in(vr, n), array_in(v, n)) };
-        inst.model.set_inputs(vr, v).then_some(fmi2Status::fmi2OK)
-    };
+    // SAFETY: per the contract, the arrays hold n elements.
+    let fast = move |inst: &mut Instance<M>| unsafe { inputs_set(inst, vr, n, v) };
     // SAFETY: the caller's contract.
     match unsafe { guarded_biased::<M>(c, "fmi2SetReal", state::SET_REAL, fast) } {
         Some(status) => status,
@@ -275,14 +293,8 @@ pub unsafe fn set_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize
 /// As for [`set_real`].
 #[inline(never)]
 unsafe fn set_real_checked<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status {
-    let fast = move |inst: &mut Instance<M>| {
-        if !arrays_ok(vr, v, n) {
-            return None;
-        }
-        // SAFETY: not null (checked); per the contract, the arrays hold n elements.
-        let (vr, v) = unsafe { (array_in(vr, n), array_in(v, n)) };
-        inst.model.set_inputs(vr, v).then_some(fmi2Status::fmi2OK)
-    };
+    // SAFETY: per the contract, the arrays hold n elements.
+    let fast = move |inst: &mut Instance<M>| unsafe { inputs_set(inst, vr, n, v) };
     // SAFETY: the caller's contract.
     match unsafe { guarded_fast::<M>(c, "fmi2SetReal", state::SET_REAL, fast) } {
         Some(status) => status,
