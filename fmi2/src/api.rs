@@ -221,7 +221,12 @@ unsafe fn reads(
 /// # Safety
 /// `vr` and `v` must hold `n` elements.
 #[inline(always)]
-unsafe fn inputs_set<M: Registered>(inst: &mut Instance<M>, vr: *const u32, n: usize, v: *const f64) -> Option<fmi2Status> {
+unsafe fn inputs_set<M: Registered>(
+    inst: &mut Instance<M>,
+    vr: *const u32,
+    n: usize,
+    v: *const f64,
+) -> Option<fmi2Status> {
     if !arrays_ok(vr, v, n) {
         return None;
     }
