@@ -36,9 +36,9 @@
 //! Windows), and then reads the busy mark, which is now either visible (the
 //! owner is inside a call: refused as in use) or, if not, the owner's next
 //! check sees the cleared bias and takes the swap. This is the asymmetric
-//! Dekker handshake of biased locking. A bias moves at most [`MOVES`] times
-//! per instance, so a master that alternates threads pays the barrier (about
-//! 2 µs) a bounded number of times and then the swap on every call. Where
+//! Dekker handshake of biased locking. A bias is revoked at most [`MOVES`]
+//! times per instance, so a master that alternates threads pays the barrier
+//! (about 2 µs) a bounded number of times and then the swap on every call. Where
 //! no such barrier exists (the kernel refuses it, or under Wine, whose
 //! barrier is no barrier) slots are never biased.
 //!
@@ -70,8 +70,8 @@ const FREE: u8 = 0;
 const CLAIMED: u8 = 1;
 const LIVE: u8 = 2;
 
-/// How often the bias of one instance may move to another thread; after
-/// that the instance is entered by the swap alone.
+/// How often the bias of one instance may be revoked; after that the
+/// instance is entered by the swap alone.
 pub const MOVES: u8 = 2;
 
 /// Instance ids, never reused (shared by the layers of one binary).
