@@ -961,7 +961,8 @@ mod tests {
                                 for i in 0..300 {
                                     w = std::hint::black_box(w.wrapping_add(i));
                                 }
-                                c.write_volatile(n + 1 + (w & 0));
+                                std::hint::black_box(w);
+                                c.write_volatile(n + 1);
                             }
                             mine += 1;
                             entered.fetch_add(1, Relaxed);
