@@ -501,7 +501,8 @@ impl QuarterCar {
         self.rest_valid = false;
     }
 
-    /// y_road and the ride metrics (out of line: a one-value read stays small).
+    /// y_road and the ride metrics (at the end of a step, and when read
+    /// after something they depend on changed).
     #[inline(never)]
     fn refresh_rest(&mut self) {
         let rms = self.metrics.rms_all();
@@ -712,19 +713,12 @@ impl Model for QuarterCar {
 
     #[inline]
     fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
-        // The outputs, read after every step (all computed up front): one
-        // table load each.
+        // The outputs, once computed: one table load each (`read_current`).
         if vrs.is_empty() {
             return Ok(());
         }
         self.published();
-        for (k, (vr, o)) in vrs.iter().zip(out.iter_mut()).enumerate() {
-            match OUTPUT_BY_VR.get(*vr as usize).and_then(|i| self.published.get(usize::from(*i))) {
-                Some(v) => *o = *v,
-                None => return self.get_reals_slowly(&vrs[k..], &mut out[k..]),
-            }
-        }
-        Ok(())
+        if self.read_current(vrs, out) { Ok(()) } else { self.get_reals_slowly(vrs, out) }
     }
 
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {

@@ -209,14 +209,8 @@ pub unsafe fn slice_in<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a
 /// If non-null, `ptr` must point to `n` valid elements.
 #[inline(always)]
 pub unsafe fn try_slice_in<'a, T>(ptr: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        return Some(&[]);
-    }
-    if ptr.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
-        return None;
-    }
-    // SAFETY: non-null, and the caller guarantees n valid elements.
-    Some(unsafe { std::slice::from_raw_parts(ptr, n) })
+    // SAFETY: accepted by `arrays_ok`; the caller guarantees n valid elements.
+    arrays_ok(ptr, ptr, n).then(|| unsafe { array_in(ptr, n) })
 }
 
 /// A mutable slice from a C array, refusing NULL when `n > 0`.
@@ -234,14 +228,8 @@ pub unsafe fn slice_out<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a 
 /// If non-null, `ptr` must point to `n` writable elements.
 #[inline(always)]
 pub unsafe fn try_slice_out<'a, T>(ptr: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        return Some(&mut []);
-    }
-    if ptr.is_null() || n > isize::MAX as usize / size_of::<T>().max(1) {
-        return None;
-    }
-    // SAFETY: non-null, and the caller guarantees n writable elements.
-    Some(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+    // SAFETY: accepted by `arrays_ok`; the caller guarantees n writable elements.
+    arrays_ok(ptr, ptr, n).then(|| unsafe { array_out(ptr, n) })
 }
 
 /// Why an array argument is refused (out of line: the common case is fine).
