@@ -742,6 +742,9 @@ impl Model for QuarterCar {
     #[inline]
     fn set_inputs(&mut self, vrs: &[u32], values: &[f64]) -> bool {
         // Set in a copy, taken only when every value is an input in range.
+        // Lane by lane, not indexed: an indexed write puts the copy on the
+        // stack, and reading it back whole stalls (a wide load of narrow
+        // stores is not store-forwarded on x86).
         let mut u = self.u;
         for (vr, v) in vrs.iter().zip(values) {
             let k = usize::from(INPUT_BY_VR.get(*vr as usize).copied().unwrap_or(NONE));
@@ -749,7 +752,7 @@ impl Model for QuarterCar {
             if !(v.is_finite() && *v >= lo && *v <= hi) {
                 return false;
             }
-            u[k] = *v;
+            u = Input::from_fn(|j, _| if j == k { *v } else { u[j] });
         }
         self.u = u;
         self.invalidate();
