@@ -1070,7 +1070,13 @@ impl QuarterCar {
     /// The inputs after a step of h: they follow their ramp until the
     /// master sets them again (held inputs keep their bits, -0.0 included).
     fn inputs_after(&self, h: f64) -> Input {
-        if self.du == Input::zeros() { self.u } else { self.u + self.du * h }
+        if self.du == Input::zeros() {
+            self.u
+        } else {
+            // Per input: a held one beside a ramped one keeps its bits too
+            // (-0.0 + 0.0 · h would be +0.0).
+            Input::from_fn(|j, _| if self.du[j] == 0.0 { self.u[j] } else { self.u[j] + self.du[j] * h })
+        }
     }
 
     /// Why a step is refused when its result would not be finite.
