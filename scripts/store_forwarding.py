@@ -80,25 +80,39 @@ def main():
     bench = bench_binary()
     with tempfile.TemporaryDirectory() as tmp:
         log = os.path.join(tmp, "lackey.log")
+        ld = os.path.join(tmp, "ld")
+        # The dynamic loader reports where it maps the library (the harness
+        # never unloads it, so valgrind's own unload message does not come).
+        env = dict(os.environ, LD_DEBUG="files", LD_DEBUG_OUTPUT=ld)
         subprocess.run(["valgrind", "-v", "--tool=lackey", "--trace-mem=yes", f"--log-file={log}", bench, "--so",
                         so, "--only", args.key, "--runs", "1", "--iters", str(args.iters)],
-                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        hazards = scan(log, so, args.window)
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        vma, size = text_section(so)
+        base = load_base(tmp, so)
+        hazards = scan(log, base + vma, base + vma + size, args.window)
     vma, _ = text_section(so)
     code = disassembly(so)
     report(hazards, code, vma, args)
 
 
-def scan(log, so, window):
-    """Per load pc (runtime): how often it was a hazard, and the store pcs involved."""
-    start = None
-    for line in open(log, errors="replace"):
-        # The runtime range of the library's text, printed when valgrind unloads it.
-        m = re.search(r"Discarding syms at (0x[0-9a-f]+)-(0x[0-9a-f]+) in (\S+)", line)
-        if m and os.path.realpath(m.group(3)) == so:
-            start, end = int(m.group(1), 16), int(m.group(2), 16)
-    if start is None:
-        sys.exit("store_forwarding: the library's text range is not in the valgrind log")
+def load_base(tmp, so):
+    """The library's load address, from the LD_DEBUG=files output in `tmp`."""
+    for name in os.listdir(tmp):
+        if not name.startswith("ld."):
+            continue
+        lines = open(os.path.join(tmp, name), errors="replace").read().splitlines()
+        for i, line in enumerate(lines):
+            m = re.search(r"file=(\S+) \[0\];\s+generating link map", line)
+            if m and os.path.realpath(m.group(1)) == so:
+                for follow in lines[i + 1:i + 4]:
+                    b = re.search(r"base: (0x[0-9a-f]+)", follow)
+                    if b:
+                        return int(b.group(1), 16)
+    sys.exit("store_forwarding: the dynamic loader did not report where it mapped the library")
+
+
+def scan(log, start, end, window):
+    """Per load pc (runtime, in [start, end)): how often it was a hazard, and the store pcs involved."""
     last = {}  # byte address -> (store id, address, size, pc, instruction index)
     count = collections.Counter()
     partners = collections.defaultdict(collections.Counter)

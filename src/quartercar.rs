@@ -435,6 +435,16 @@ fn road_defaults() -> RoadParams {
     }
 }
 
+/// `v` read lane by lane. The state and the inputs were last written lane
+/// by lane (by the previous step, by fmi2SetReal), and a wider load over
+/// narrower stores still in flight is not store-forwarded: it waits until
+/// they reach the cache. black_box keeps the compiler from merging the
+/// lane loads into vector loads again.
+#[inline(always)]
+fn by_lane<const N: usize>(v: &nalgebra::SVector<f64, N>) -> nalgebra::SVector<f64, N> {
+    nalgebra::SVector::from_fn(|i, _| std::hint::black_box(v[i]))
+}
+
 /// With `bodyExternal` the body states are the inputs y_B, v_B.
 #[inline(always)]
 fn follow_body(x: &mut State, u: &Input) {
@@ -448,9 +458,14 @@ impl QuarterCar {
     /// not the body's).
     #[inline]
     fn model_state(&self) -> State {
-        let mut x = self.x;
+        self.body_followed(self.x, &self.u)
+    }
+
+    /// `x` with an external body's states taken from the inputs `u`.
+    #[inline]
+    fn body_followed(&self, mut x: State, u: &Input) -> State {
         if self.sim.parameters().body_external {
-            follow_body(&mut x, &self.u);
+            follow_body(&mut x, u);
         }
         x
     }
@@ -1069,13 +1084,13 @@ impl Model for QuarterCar {
 impl QuarterCar {
     /// The inputs after a step of h: they follow their ramp until the
     /// master sets them again (held inputs keep their bits, -0.0 included).
-    fn inputs_after(&self, h: f64) -> Input {
+    fn inputs_after(&self, u: Input, h: f64) -> Input {
         if self.du == Input::zeros() {
-            self.u
+            u
         } else {
             // Per input: a held one beside a ramped one keeps its bits too
             // (-0.0 + 0.0 · h would be +0.0).
-            Input::from_fn(|j, _| if self.du[j] == 0.0 { self.u[j] } else { self.u[j] + self.du[j] * h })
+            Input::from_fn(|j, _| if self.du[j] == 0.0 { u[j] } else { u[j] + self.du[j] * h })
         }
     }
 
@@ -1094,15 +1109,16 @@ impl QuarterCar {
     /// instructions, and each call level costs its register saves.
     #[inline(always)]
     fn step_linear(&mut self, t: f64, h: f64, hc: f64, road: Option<(f64, f64)>, log: &dyn Log) -> Result<(), String> {
+        let (x_now, u_now) = (by_lane(&self.x), by_lane(&self.u));
         // An external body starts the step where its inputs are.
-        let x0 = self.model_state();
+        let x0 = self.body_followed(x_now, &u_now);
         let (disc, fresh) = self.sim.linear_solver().discretization_for(hc).map_err(|e| e.to_string())?;
         if fresh {
             log.log_with(Severity::Info, || format!("new step size h = {h}: discretization computed (one expm)"));
         }
         // The total input over the step: external inputs plus the road piece.
         let held = self.du == Input::zeros();
-        let (mut u0, mut du0, mut ramp) = (self.u, self.du, !held);
+        let (mut u0, mut du0, mut ramp) = (u_now, self.du, !held);
         if let Some((c0, c1)) = road {
             u0[inp::Y_S] += c0 + c1 * t;
             du0[inp::Y_S] += c1;
@@ -1114,7 +1130,7 @@ impl QuarterCar {
         // at the start of the step, as sampled by the metrics: part of the
         // FMU state, so a restored state steps bit-identically.)
         let x = State::from(flush_states(x.into(), self.metrics.last.a_body));
-        let u = self.inputs_after(h);
+        let u = self.inputs_after(u_now, h);
         // The total input at t + h, where the outputs are read (at a road
         // breakpoint, the road after it, as everywhere).
         let (mut ut, mut dut, mut held) = (u, self.du, held);
@@ -1173,7 +1189,7 @@ impl QuarterCar {
             log.log_with(Severity::Info, || format!("t = {t}: {} contact switch(es) in this step", report.switches));
         }
         let x = x.map(flush_subnormal);
-        let u = self.inputs_after(h);
+        let u = self.inputs_after(self.u, h);
         let y = self.sim.output(mode, &x, &u, &self.du, t + h, t + h);
         let finite = y.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
         self.finish_step(t, h, hc, finite, (x, Some(mode), u), &y)
@@ -1200,7 +1216,7 @@ impl QuarterCar {
         let h = stopped.map_or(h, |te| te - t);
         let hc = self.rounding.of(h, t);
         let x = x.map(flush_subnormal);
-        let u = self.inputs_after(h);
+        let u = self.inputs_after(self.u, h);
         let y = self.sim.output(mode, &x, &u, &self.du, t + h, t + h);
         let finite = y.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
         self.finish_step(t, h, hc, finite, (x, Some(mode), u), &y)?;

@@ -50,12 +50,14 @@ fn run<M: Registered>(
     if !allowed.contains(inst.state) {
         return wrong_state(inst, func);
     }
-    let result = catch_unwind(AssertUnwindSafe(|| body(&mut *inst)));
-    match result {
-        Ok(Ok(status)) => status,
-        Ok(Err(reason)) => refused(inst, func, &reason),
-        Err(panic) => panicked(inst, func, panic.as_ref()),
-    }
+    // The status leaves catch_unwind as a plain status: a Result there is
+    // returned through memory, and the caller read its 4-byte status back
+    // as 8 bytes (a load that is not store-forwarded: a stall per call).
+    let result = catch_unwind(AssertUnwindSafe(|| match body(&mut *inst) {
+        Ok(status) => status,
+        Err(reason) => refused(inst, func, &reason),
+    }));
+    result.unwrap_or_else(|panic| panicked(inst, func, panic.as_ref()))
 }
 
 /// A fast path under the guard of [`guarded`]: `fast` runs (with the same

@@ -55,12 +55,19 @@ fn run<M: Registered>(
     if !allowed.contains(inst.state) {
         return wrong_state(inst, func);
     }
-    let result = catch_unwind(AssertUnwindSafe(|| body(&mut *inst)));
-    match result {
-        Ok(Ok(status)) => status,
-        Ok(Err(reason)) => fail(inst, fmi3Status::fmi3Error, &format!("{func}: {reason}")),
-        Err(panic) => panicked(inst, func, panic.as_ref()),
-    }
+    // A plain status out of catch_unwind, as in the FMI 2.0 guard (a Result
+    // there comes back through memory, read wider than it was written).
+    let result = catch_unwind(AssertUnwindSafe(|| match body(&mut *inst) {
+        Ok(status) => status,
+        Err(reason) => refused(inst, func, &reason),
+    }));
+    result.unwrap_or_else(|panic| panicked(inst, func, panic.as_ref()))
+}
+
+#[cold]
+#[inline(never)]
+fn refused<M>(inst: &mut Instance<M>, func: &str, reason: &str) -> fmi3Status {
+    fail(inst, fmi3Status::fmi3Error, &format!("{func}: {reason}"))
 }
 
 #[cold]
