@@ -10,9 +10,10 @@ References: the same matrices in 40-digit arithmetic (mpmath: Taylor series of t
 φ-functions for Ah/2^s, then s doublings), and scipy.linalg.expm of the augmented matrix
 [[A, I, 0], [0, 0, I], [0, 0, 0]]·h in double precision. The requirement is 1e-12 of the
 max-norm against the exact values, for every model (the augmented expm where the splitting is
-refused). Against scipy it is 1e-12 or scipy's own error against
-the exact values, whichever is larger: scaling and squaring rounds more than that where
-e^{Ah} has decayed by many orders or ‖Ah‖ is 1e7 (stiff tyres over seconds).
+refused). scipy checks the 40-digit reference where ‖Ah‖ ≤ 1 (there the two agree to 1e-12);
+ours against scipy is printed, not bounded: scaling and squaring rounds more than 1e-12 where
+e^{Ah} has decayed by many orders or ‖Ah‖ is 1e7 (stiff tyres over seconds), and its error
+depends on the host's BLAS kernels, so two errors within the bound may add up beyond it.
 """
 
 import json
@@ -127,6 +128,7 @@ def test_models_against_exact_and_scipy(dump):
         # Every fourth step size of the dump: 9 per model, 1e-6 … 10 s (0.8 decades apart).
         for step in model["steps"][::4]:
             h = step["h"]
+            norm_ah = float(np.max(np.sum(np.abs(np.array(model["a"])), axis=1))) * h
             ref = [to_np(m) for m in exact(model["a"], h)]
             sp = augmented_scipy(model["a"], h)
             for name, r, s in zip(NAMES, ref, sp):
@@ -137,7 +139,13 @@ def test_models_against_exact_and_scipy(dump):
                 where = f"{model['name']}, mode {model['mode']}, h = {h:e}, {name}"
                 limit = bound(model, h)
                 assert e <= limit, f"{where}: {e:.2e} from the exact value (bound {limit:.0e})"
-                assert es <= max(limit, 2 * own), f"{where}: {es:.2e} from scipy (scipy's own error {own:.2e})"
+                # scipy checks the 40-digit reference itself where its scaling
+                # and squaring is accurate. (Ours against scipy is only printed:
+                # both err by up to the bound, in either direction, and scipy's
+                # error depends on the host's BLAS kernels.)
+                if norm_ah <= 1.0:
+                    assert own <= limit, f"{where}: scipy {own:.2e} from the 40-digit reference"
+
                 worst_exact[name] = max(worst_exact[name], e)
                 worst_scipy[name] = max(worst_scipy[name], es)
                 scipy_own[name] = max(scipy_own[name], own)
