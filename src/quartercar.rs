@@ -1082,16 +1082,11 @@ impl Model for QuarterCar {
 }
 
 impl QuarterCar {
-    /// The inputs after a step of h: they follow their ramp until the
-    /// master sets them again (held inputs keep their bits, -0.0 included).
+    /// The inputs `u` after a step of h: they follow their ramp until the
+    /// master sets them again. Per input, so a held one keeps its bits,
+    /// -0.0 included (-0.0 + 0.0 · h would be +0.0).
     fn inputs_after(&self, u: Input, h: f64) -> Input {
-        if self.du == Input::zeros() {
-            u
-        } else {
-            // Per input: a held one beside a ramped one keeps its bits too
-            // (-0.0 + 0.0 · h would be +0.0).
-            Input::from_fn(|j, _| if self.du[j] == 0.0 { u[j] } else { u[j] + self.du[j] * h })
-        }
+        Input::from_fn(|j, _| if self.du[j] == 0.0 { u[j] } else { u[j] + self.du[j] * h })
     }
 
     /// Why a step is refused when its result would not be finite.
