@@ -90,7 +90,6 @@ def main():
         vma, size = text_section(so)
         base = load_base(tmp, so)
         hazards = scan(log, base + vma, base + vma + size, args.window)
-    vma, _ = text_section(so)
     code = disassembly(so)
     report(hazards, code, vma, args)
 

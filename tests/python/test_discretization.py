@@ -126,9 +126,9 @@ def test_models_against_exact_and_scipy(dump):
     assert sum(m["fallback"] for m in models) == 2
     for model in models:
         # Every fourth step size of the dump: 9 per model, 1e-6 … 10 s (0.8 decades apart).
+        norm_a = float(np.max(np.sum(np.abs(np.array(model["a"])), axis=1)))
         for step in model["steps"][::4]:
             h = step["h"]
-            norm_ah = float(np.max(np.sum(np.abs(np.array(model["a"])), axis=1))) * h
             ref = [to_np(m) for m in exact(model["a"], h)]
             sp = augmented_scipy(model["a"], h)
             for name, r, s in zip(NAMES, ref, sp):
@@ -143,9 +143,8 @@ def test_models_against_exact_and_scipy(dump):
                 # and squaring is accurate. (Ours against scipy is only printed:
                 # both err by up to the bound, in either direction, and scipy's
                 # error depends on the host's BLAS kernels.)
-                if norm_ah <= 1.0:
+                if norm_a * h <= 1.0:
                     assert own <= limit, f"{where}: scipy {own:.2e} from the 40-digit reference"
-
                 worst_exact[name] = max(worst_exact[name], e)
                 worst_scipy[name] = max(worst_scipy[name], es)
                 scipy_own[name] = max(scipy_own[name], own)
