@@ -487,7 +487,7 @@ impl QuarterCar {
             self.refresh_outputs();
         }
         if !self.rest_valid {
-            self.refresh_rest();
+            self.refresh_rest_when_read();
         }
         &self.published
     }
@@ -516,9 +516,17 @@ impl QuarterCar {
         self.rest_valid = false;
     }
 
-    /// y_road and the ride metrics (at the end of a step, and when read
-    /// after something they depend on changed).
+    /// [`Self::refresh_rest`] when read after something it depends on
+    /// changed: out of line, off the read path.
     #[inline(never)]
+    fn refresh_rest_when_read(&mut self) {
+        self.refresh_rest();
+    }
+
+    /// y_road and the ride metrics (at the end of a step, and when read
+    /// after something they depend on changed). Inlined into the step,
+    /// where the integrals are still in registers.
+    #[inline(always)]
     fn refresh_rest(&mut self) {
         let rms = self.metrics.rms_all();
         let road = self.road_output();

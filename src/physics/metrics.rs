@@ -407,11 +407,14 @@ impl RideMetrics {
         let v1 = WkState(flush_states(step.advance_shifted(&v, a0), a0.abs().min(aw0.abs())));
         let aw1 = step.output(&v1) + step.ob * next.a_body;
         let trap = |a: f64, b: f64| 0.5 * h * (a * a + b * b);
+        // The last travel and tyre force one by one (black_box): the last
+        // step wrote them by 8-byte stores, and one 16-byte load of both,
+        // as the compiler would make, is not store-forwarded on x86.
         let integrals = [
             self.integrals[0] + trap(a0, next.a_body),
             self.integrals[1] + trap(aw0, aw1),
-            self.integrals[2] + trap(self.last.travel, next.travel),
-            self.integrals[3] + trap(self.last.tire_force, next.tire_force),
+            self.integrals[2] + trap(std::hint::black_box(self.last.travel), next.travel),
+            self.integrals[3] + trap(std::hint::black_box(self.last.tire_force), next.tire_force),
         ];
         // One sum is finite only if every term is (an overflowing sum of
         // finite terms also refuses: such values are far outside any use).
