@@ -114,6 +114,14 @@ fn copy(el: &Element, indent: usize, out: &mut String) {
     }
 }
 
+/// FMI 2.0 status names in copied text (the log categories' descriptions)
+/// as the FMI 3.0 layer returns them.
+fn fmi3_status_names(text: &str) -> String {
+    ["OK", "Warning", "Discard", "Error", "Fatal"]
+        .iter()
+        .fold(text.to_owned(), |t, s| t.replace(&format!("fmi2{s}"), &format!("fmi3{s}")))
+}
+
 /// The FMI 3.0 modelDescription.xml for an FMI 2.0 one.
 pub fn generate(fmi2: &str) -> Result<String> {
     let root = parse(fmi2)?;
@@ -212,7 +220,9 @@ pub fn generate(fmi2: &str) -> Result<String> {
     }
     for section in ["UnitDefinitions", "LogCategories", "DefaultExperiment"] {
         if let Some(el) = root.child(section) {
-            copy(el, 2, &mut out);
+            let mut text = String::new();
+            copy(el, 2, &mut text);
+            out.push_str(&fmi3_status_names(&text));
         }
     }
 
@@ -361,6 +371,7 @@ mod tests {
     const XML: &str = r#"<?xml version="1.0"?>
 <fmiModelDescription fmiVersion="2.0" modelName="T" guid="{g}" numberOfEventIndicators="1">
   <CoSimulation modelIdentifier="T" canGetAndSetFMUstate="true" providesDirectionalDerivative="true" canInterpolateInputs="true"/>
+  <LogCategories><Category name="logStatusWarning" description="Calls that returned fmi2Warning"/></LogCategories>
   <ModelVariables>
     <ScalarVariable name="k &amp; m" valueReference="3" causality="parameter" variability="fixed"><Real unit="N" start="2" min="0"/></ScalarVariable>
     <ScalarVariable name="x" valueReference="5" causality="output" variability="continuous"><Real/></ScalarVariable>
@@ -393,6 +404,7 @@ mod tests {
         assert!(out.contains(r#"<EventIndicator valueReference="1000000"/>"#), "{out}");
         assert!(out.contains(r#"canGetAndSetFMUState="true""#) && out.contains(r#"providesAdjointDerivatives="true""#));
         assert!(out.contains(r#"hasEventMode="true""#) && !out.contains("canInterpolateInputs"), "{out}");
+        assert!(out.contains(r#"description="Calls that returned fmi3Warning""#) && !out.contains("fmi2"), "{out}");
     }
 
     #[test]
