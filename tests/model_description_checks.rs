@@ -74,10 +74,12 @@ fn inconsistencies_fail_with_a_message_naming_the_variable() {
         ),
         // InitialUnknowns: explicit dependencies on knowns at initialization,
         // and an input only where the running dependencies reach it.
+        // (Anchored on suspensionTravel, which no physical parameter reaches,
+        // so a new parameter does not change these lines.)
         (
-            r#"<Unknown index="15" dependencies="1 8 10 42"/>"#,
-            r#"<Unknown index="15"/>"#,
-            "'a_A' declares no dependencies (absent means it depends on every input",
+            r#"<Unknown index="17" dependencies="42 43"/>"#,
+            r#"<Unknown index="17"/>"#,
+            "'suspensionTravel' declares no dependencies (absent means it depends on every input",
         ),
         (
             r#"<Unknown index="17" dependencies="42 43"/>"#,
@@ -90,9 +92,9 @@ fn inconsistencies_fail_with_a_message_naming_the_variable() {
             "'suspensionTravel' depends on 'y_A' (index 11), which is not known at initialization",
         ),
         (
-            r#"<Unknown index="15" dependencies="1 8 10 42"/>"#,
-            r#"<Unknown index="15" dependencies="1 8 10 42" dependenciesKind="tunable constant constant constant"/>"#,
-            "'a_A' has dependenciesKind 'tunable' (only dependent and constant apply at initialization)",
+            r#"<Unknown index="17" dependencies="42 43"/>"#,
+            r#"<Unknown index="17" dependencies="42 43" dependenciesKind="tunable constant"/>"#,
+            "'suspensionTravel' has dependenciesKind 'tunable' (only dependent and constant apply at initialization)",
         ),
         (
             r#"<Real unit="kg" start="317.5" min="0"/>"#,
