@@ -149,6 +149,9 @@ def test_model_description_and_documentation_name_the_platforms(fmu):
         xml = zf.read("modelDescription.xml")
         assert zf.read("resources/modelDescription.xml") == xml
         html = zf.read("documentation/index.html").decode()
+    # The documentation is generated from this FMU's own description.
+    assert f"— FMI {version} FMU</title>" in html
+    assert f"<th>FMI version</th><td><code>{version}</code>" in html
     root = etree.fromstring(xml)
     if version == "2.0":
         tools = root.findall("VendorAnnotations/Tool")

@@ -1,6 +1,7 @@
 //! The `documentation/index.html` of each FMU, generated when it is packaged:
-//! the facts (model name, GUID, version, capability flags, every variable)
-//! come from its `modelDescription.xml`, the prose from
+//! the facts (model name, GUID or instantiation token, FMI version,
+//! capability flags, every variable) come from its `modelDescription.xml`
+//! (FMI 2.0 or FMI 3.0), the prose from
 //! `docs/fmu/<modelIdentifier>.md`. Nothing in it is kept by hand, so it
 //! cannot drift from the interface it documents.
 
@@ -16,14 +17,20 @@ use crate::Result;
 /// Renders the documentation of FMU `id` and writes it to
 /// `<target>/fmu/<id>/documentation/index.html`; returns that path.
 pub fn write_index(root: &Path, target: &Path, id: &str, xml: &str) -> Result<PathBuf> {
-    let text_path = root.join("docs").join("fmu").join(format!("{id}.md"));
-    let text = fs::read_to_string(&text_path).map_err(|e| format!("cannot read {}: {e}", text_path.display()))?;
-    let html = render_index(xml, &text).map_err(|e| format!("{id}'s modelDescription.xml: {e}"))?;
+    let html = render(root, id, xml)?;
     let dir = target.join("fmu").join(id).join("documentation");
     fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let path = dir.join("index.html");
     crate::write_file(&path, &html)?;
     Ok(path)
+}
+
+/// The documentation of FMU `id` for its model description `xml` (FMI 2.0
+/// or 3.0), with the prose of `docs/fmu/<id>.md`.
+pub fn render(root: &Path, id: &str, xml: &str) -> Result<String> {
+    let text_path = root.join("docs").join("fmu").join(format!("{id}.md"));
+    let text = fs::read_to_string(&text_path).map_err(|e| format!("cannot read {}: {e}", text_path.display()))?;
+    render_index(xml, &text).map_err(|e| format!("{id}'s modelDescription.xml: {e}"))
 }
 
 /// An element's attributes, in document order.
@@ -44,10 +51,12 @@ struct ModelDescription {
     log_categories: Vec<(String, String)>,
 }
 
-/// One ScalarVariable: its own attributes, and its type element's.
+/// One variable: its own attributes, and its type element's (FMI 3.0: the
+/// same element's).
 struct Variable {
     attributes: Attributes,
-    /// `Real`, `Integer`, `Boolean`, `String` or `Enumeration`.
+    /// `Real`, `Integer`, `Boolean`, `String` or `Enumeration` (FMI 2.0), the
+    /// element name (FMI 3.0: `Float64`, `Int32`, …).
     ty: String,
     type_attributes: Attributes,
 }
@@ -115,6 +124,15 @@ fn parse(xml: &str) -> Result<ModelDescription> {
                 variable.ty = ty.to_owned();
                 variable.type_attributes = attributes_of(element)?;
             }
+            // FMI 3.0: the element is the type, and holds unit, start, min, max itself.
+            (Some("ModelVariables"), ty) if is_fmi3_variable(ty) => {
+                let attributes = attributes_of(element)?;
+                md.variables.push(Variable {
+                    attributes: attributes.clone(),
+                    ty: ty.to_owned(),
+                    type_attributes: attributes,
+                });
+            }
             _ => {}
         }
         if !empty {
@@ -130,6 +148,12 @@ fn parse(xml: &str) -> Result<ModelDescription> {
         return Err(format!("ScalarVariable {:?} has no type element", get(&v.attributes, "name").unwrap_or("?")));
     }
     Ok(md)
+}
+
+/// Whether `name` is a variable element of FMI 3.0 (`Float64`, `Int32`, …).
+fn is_fmi3_variable(name: &str) -> bool {
+    ["Float", "Int", "UInt"].iter().any(|p| name.starts_with(p))
+        || matches!(name, "Boolean" | "String" | "Binary" | "Enumeration")
 }
 
 /// Text with `<`, `>`, `&` and `"` escaped for HTML.
@@ -181,6 +205,7 @@ fn render_index(xml: &str, text: &str) -> Result<String> {
         ),
         ("Version", model("version").to_owned()),
         ("GUID", model("guid").to_owned()),
+        ("Instantiation token", model("instantiationToken").to_owned()),
         ("Event indicators", model("numberOfEventIndicators").to_owned()),
     ];
     if let Some(experiment) = &md.default_experiment {
@@ -221,9 +246,12 @@ fn render_index(xml: &str, text: &str) -> Result<String> {
     for v in &md.variables {
         let own = |key| escape(get(&v.attributes, key).unwrap_or(""));
         let typed = |key| escape(get(&v.type_attributes, key).unwrap_or(""));
-        // FMI 2.0's defaults where the XML leaves them out.
+        // The standard's defaults where the XML leaves them out (FMI 3.0:
+        // continuous only for the float types).
+        let fmi3_discrete = model("fmiVersion").starts_with('3') && !v.ty.starts_with("Float");
         let causality = escape(get(&v.attributes, "causality").unwrap_or("local"));
-        let variability = escape(get(&v.attributes, "variability").unwrap_or("continuous"));
+        let variability =
+            escape(get(&v.attributes, "variability").unwrap_or(if fmi3_discrete { "discrete" } else { "continuous" }));
         let start = get(&v.type_attributes, "start").map_or_else(|| "–".to_owned(), escape);
         let _ = writeln!(
             html,
@@ -424,6 +452,37 @@ mod tests {
         assert!(html.contains("<tr><td><code>m_A</code></td><td>1</td><td>parameter</td><td>tunable</td><td>Real</td><td>kg</td><td>317.5</td><td>0</td><td></td>"));
         let skyhook = render_index(SKYHOOK, "").unwrap();
         assert!(skyhook.contains("<tr><td><code>canInterpolateInputs</code></td><td>false</td></tr>"));
+    }
+
+    #[test]
+    fn an_fmi3_description_shows_its_own_facts_flags_and_variables() {
+        let xml = crate::fmi3_xml::generate(QUARTERCAR).unwrap();
+        let html = render_index(&xml, "").unwrap();
+        assert!(html.contains("<title>QuarterCar — FMI 3.0 FMU</title>"), "{html}");
+        assert!(
+            html.contains("<tr><th>Instantiation token</th><td><code>{61588c91-2c8a-4da9-9de2-5a5e86ebe334}</code>")
+        );
+        assert!(!html.contains("<th>GUID</th>") && !html.contains("canInterpolateInputs"));
+        assert!(html.contains("<tr><td><code>canGetAndSetFMUState</code></td><td>true</td><td>true</td></tr>"));
+        assert!(html.contains("<tr><td><code>m_A</code></td><td>1</td><td>parameter</td><td>tunable</td><td>Float64</td><td>kg</td><td>317.5</td><td>0</td><td></td>"));
+        assert!(html.contains("<tr><td><code>roadType</code></td><td>"), "{html}");
+        // One row per variable: the FMI 2.0 ones, time and the event indicators.
+        let table = &html[html.find("<h2>Variables</h2>").unwrap()..];
+        let table = &table[..table.find("</table>").unwrap()];
+        let indicators = xml.matches("<EventIndicator ").count();
+        assert!(indicators > 0);
+        assert_eq!(table.matches("<tr>").count(), variables_by_text(QUARTERCAR).len() + 1 + indicators + 1);
+        // FMI 3.0's default variability of a non-float variable is discrete.
+        let int = r#"<fmiModelDescription fmiVersion="3.0" modelName="I" instantiationToken="{i}">
+            <ModelVariables><Int32 name="n" valueReference="1" causality="parameter"/><Float64 name="x" valueReference="2"/></ModelVariables>
+            </fmiModelDescription>"#;
+        let html = render_index(int, "").unwrap();
+        assert!(
+            html.contains("<tr><td><code>n</code></td><td>1</td><td>parameter</td><td>discrete</td><td>Int32</td>")
+        );
+        assert!(
+            html.contains("<tr><td><code>x</code></td><td>2</td><td>local</td><td>continuous</td><td>Float64</td>")
+        );
     }
 
     #[test]

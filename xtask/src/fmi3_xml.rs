@@ -339,9 +339,8 @@ pub fn package_fmu3(ws: &Workspace, spec: &FmuSpec, targets: &[&Platform]) -> Re
     let generated = out_dir.join(format!("{id}.modelDescription.xml"));
     let tuples: Vec<&str> = targets.iter().map(|p| p.fmi3_tuple).collect();
     write_file(&generated, &platforms::annotate_model_description3(&xml, &tuples)?)?;
-    // The variables are those of the FMI 2.0 description it is made from.
-    let html = String::from_utf8(read(&crate::docs::write_index(&ws.root, &ws.target, id, &text)?)?)
-        .map_err(|_| format!("{id}: documentation is not UTF-8"))?;
+    // Its facts and variables are those of the FMI 3.0 description.
+    let html = crate::docs::render(&ws.root, id, &xml)?;
     let dirs: Vec<&str> = targets.iter().map(|p| p.fmi2_dir).collect();
     let documentation = out_dir.join(format!("{id}.index.html"));
     write_file(&documentation, &platforms::annotate_documentation(&html, &dirs)?)?;
