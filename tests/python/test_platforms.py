@@ -163,4 +163,4 @@ def test_model_description_and_documentation_name_the_platforms(fmu):
         named = notes[0].findall("Platforms/Platform")
     assert sorted(p.get("name") for p in named) == sorted(folder(p, version) for p in PLATFORMS)
     listed = re.findall(r"<li><code>([^<]+)</code>", html.split('id="platforms"', 1)[1])
-    assert sorted(listed) == sorted(PLATFORMS)
+    assert sorted(listed) == sorted(folder(p, version) for p in PLATFORMS)

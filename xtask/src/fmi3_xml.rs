@@ -341,9 +341,8 @@ pub fn package_fmu3(ws: &Workspace, spec: &FmuSpec, targets: &[&Platform]) -> Re
     write_file(&generated, &platforms::annotate_model_description3(&xml, &tuples)?)?;
     // Its facts and variables are those of the FMI 3.0 description.
     let html = crate::docs::render(&ws.root, id, &xml)?;
-    let dirs: Vec<&str> = targets.iter().map(|p| p.fmi2_dir).collect();
     let documentation = out_dir.join(format!("{id}.index.html"));
-    write_file(&documentation, &platforms::annotate_documentation(&html, &dirs)?)?;
+    write_file(&documentation, &platforms::annotate_documentation(&html, &tuples, true)?)?;
     let mut entries = vec![
         Entry { name: "modelDescription.xml".to_owned(), source: generated.clone(), mode: 0o644 },
         Entry { name: "resources/modelDescription.xml".to_owned(), source: generated, mode: 0o644 },

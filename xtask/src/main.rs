@@ -277,7 +277,7 @@ fn package_fmu(ws: &Workspace, spec: &FmuSpec, targets: &[&platforms::Platform])
     let html =
         String::from_utf8(read(&documentation)?).map_err(|_| format!("{} is not UTF-8", documentation.display()))?;
     let packaged_html = stage.join("index.html");
-    write_file(&packaged_html, &platforms::annotate_documentation(&html, &dirs)?)?;
+    write_file(&packaged_html, &platforms::annotate_documentation(&html, &dirs, false)?)?;
 
     let mut entries = vec![
         Entry { name: "modelDescription.xml".to_owned(), source: packaged_xml.clone(), mode: 0o644 },
