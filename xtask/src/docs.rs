@@ -243,12 +243,13 @@ fn render_index(xml: &str, text: &str) -> Result<String> {
     html.push_str("</table>\n");
 
     html.push_str("<h2>Variables</h2>\n<p>VR: value reference. Start: the start value, – where the variable has none (calculated).</p>\n<table class=\"variables\">\n<tr><th>Name</th><th>VR</th><th>Causality</th><th>Variability</th><th>Type</th><th>Unit</th><th>Start</th><th>Min</th><th>Max</th><th>Description</th></tr>\n");
+    // The standard's defaults where the XML leaves them out (FMI 3.0:
+    // continuous only for the float types).
+    let fmi3 = model("fmiVersion").starts_with('3');
     for v in &md.variables {
         let own = |key| escape(get(&v.attributes, key).unwrap_or(""));
         let typed = |key| escape(get(&v.type_attributes, key).unwrap_or(""));
-        // The standard's defaults where the XML leaves them out (FMI 3.0:
-        // continuous only for the float types).
-        let fmi3_discrete = model("fmiVersion").starts_with('3') && !v.ty.starts_with("Float");
+        let fmi3_discrete = fmi3 && !v.ty.starts_with("Float");
         let causality = escape(get(&v.attributes, "causality").unwrap_or("local"));
         let variability =
             escape(get(&v.attributes, "variability").unwrap_or(if fmi3_discrete { "discrete" } else { "continuous" }));
