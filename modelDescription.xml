@@ -147,6 +147,10 @@
       <Real unit="m/s" start="0"/></ScalarVariable>
     <!-- 45 --> <ScalarVariable name="F_B" valueReference="34" causality="output" variability="continuous" initial="calculated" description="Suspension force on the body, positive up: -c_A*(y_A - y_R) - d_A*(v_A - v_R) + F_A plus the bump-stop force (with bodyExternal y_A = y_B, v_A = v_B)">
       <Real unit="N"/></ScalarVariable>
+    <!-- 46 --> <ScalarVariable name="wheelLoad" valueReference="35" causality="output" variability="continuous" initial="calculated" description="Total vertical tyre force on the road, static + dynamic: (m_A + m_R)*g + tireForce in contact, 0 while the tyre is off the road (tireLiftOff)">
+      <Real unit="N"/></ScalarVariable>
+    <!-- 47 --> <ScalarVariable name="F_load" valueReference="44" causality="parameter" variability="fixed" initial="exact" description="Extra static load on the corner (payload, downforce): a constant downward force on the body carried to the tyre; adds to the static tyre load (m_A + m_R)*g, so it shifts lift-off">
+      <Real unit="N" start="0" min="0"/></ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
@@ -172,6 +176,7 @@
       <Unknown index="40" dependencies=""/>
       <Unknown index="41" dependencies=""/>
       <Unknown index="45" dependencies="10 11 12 13 14 43 44" dependenciesKind="constant discrete discrete tunable tunable discrete tunable"/>
+      <Unknown index="46" dependencies="9 12 14" dependenciesKind="discrete discrete discrete"/>
     </Outputs>
     <Derivatives>
       <Unknown index="20" dependencies="13" dependenciesKind="fixed"/>
@@ -205,6 +210,7 @@
       <Unknown index="40" dependencies=""/>
       <Unknown index="41" dependencies=""/>
       <Unknown index="45" dependencies="3 4 10 42 43 44"/>
+      <Unknown index="46" dependencies="1 2 5 6 7 9 27 28 29 30 31 32 33 34 35 47"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -585,6 +585,8 @@ fn run_cases(api: &Api, bench: &mut Bench, opt: &Options, all_outputs: &[u32]) {
         }
     }
 
+    road_cases(api, bench, opt, &new_hs);
+
     // Model Exchange, in continuous-time mode.
     {
         let inst = instance(api, MODEL_EXCHANGE, None);
@@ -623,6 +625,92 @@ fn run_cases(api: &Api, bench: &mut Bench, opt: &Options, all_outputs: &[u32]) {
         assert!(dx.iter().all(|v| v.is_finite()));
     }
 }
+
+/// The built-in roads as users run them: start values set before
+/// initialization, then doStep(h = 1 ms) + one getReal (y_A), each run
+/// `ROAD_STEPS` steps of the simulation going on; the new-h probes of the
+/// same work; and one pass of 360 `sin_cos` (libm, as the physics calls it).
+fn road_cases(api: &Api, bench: &mut Bench, opt: &Options, new_hs: &[f64]) {
+    use quartercar::md::BooleanVar;
+    let lift = BooleanVar::tireLiftOff.vr();
+    let y_a = [RealVar::y_A.vr()];
+    let h = 1e-3;
+    let steps = if opt.iters < ROAD_STEPS { opt.iters } else { ROAD_STEPS };
+    let cases: [RoadCase; 7] = [
+        ("road  flat (roadType 0): doStep(1 ms) + getReal(y_A)", "road_flat", vec![], vec![]),
+        ("road  step (roadType 1)", "road_step", vec![(IntegerVar::roadType, 1)], vec![]),
+        ("road  half-sine bump (roadType 3)", "road_bump", vec![(IntegerVar::roadType, 3)], vec![]),
+        ("road  sine (roadType 6)", "road_sine", vec![(IntegerVar::roadType, 6)], vec![]),
+        ("road  ISO 8608 class B (roadType 7)", "road_iso_b", vec![(IntegerVar::roadType, 7)], vec![]),
+        ("road  ISO 8608 class B + tireLiftOff", "road_iso_b_lift", vec![(IntegerVar::roadType, 7)], vec![lift]),
+        (
+            "road  ISO 8608 class E + tireLiftOff",
+            "road_iso_e_lift",
+            vec![(IntegerVar::roadType, 7), (IntegerVar::roadClass, 5)],
+            vec![lift],
+        ),
+    ];
+    for (name, key, integers, booleans) in cases {
+        let inst = Instance::with_start(api, CO_SIMULATION, c"bench", &integers, &booleans);
+        let mut status = OK;
+        let mut v = 0.0;
+        bench.measure(name, key, steps, |k| {
+            // SAFETY: live instance; one value reference, one value.
+            unsafe {
+                status |= (api.do_step)(inst.c, k as f64 * h, h, 1);
+                status |= (api.get_real)(inst.c, y_a.as_ptr(), 1, &mut v);
+            }
+            black_box(v);
+        });
+        assert_eq!(status, OK, "{name}: a call failed");
+    }
+    // A new h each step against the fixed h, the same work: setReal(y_S) +
+    // doStep + getReal(y_A) on the flat road; doStep + getReal(y_A) on ISO B.
+    let y_s = [RealVar::y_S.vr()];
+    for (name, key, road, new_h) in [
+        ("road  flat: setReal(y_S) + doStep(1 ms) + getReal(y_A)", "probe_flat", None, false),
+        ("road  flat: the same at a new h each step", "probe_flat_new_h", None, true),
+        ("road  ISO B: doStep(1 ms) + getReal(y_A) (as road_iso_b)", "probe_iso", Some(7), false),
+        ("road  ISO B: the same at a new h each step", "probe_iso_new_h", Some(7), true),
+    ] {
+        let inst = instance(api, CO_SIMULATION, road);
+        let mut status = OK;
+        let (mut t, mut v) = (0.0, 0.0);
+        let flat = road.is_none();
+        bench.measure(name, key, if flat { steps } else { steps / 4 }, |k| {
+            let hk = if new_h { new_hs[k % TABLE] } else { h };
+            // SAFETY: live instance; one value reference, one value.
+            unsafe {
+                if flat {
+                    status |= (api.set_real)(inst.c, y_s.as_ptr(), 1, &(0.01 * (k % 7) as f64));
+                }
+                status |= (api.do_step)(inst.c, t, hk, 1);
+                status |= (api.get_real)(inst.c, y_a.as_ptr(), 1, &mut v);
+            }
+            t += hk;
+            black_box(v);
+        });
+        assert_eq!(status, OK, "{name}: a call failed");
+    }
+    // The floor of a new h on the ISO road: one pass of 360 sin_cos, as the
+    // physics evaluates a sinusoid (libm, the argument taken exactly).
+    let omegas: Vec<f64> = (0..360).map(|k| 0.9 * 1.02_f64.powi(k)).collect();
+    bench.measure("lib 360 x phase_sin_cos (the floor of a new h on ISO)", "sincos_360", steps / 4, |k| {
+        let t = 20.0 + k as f64 * 1e-3;
+        let mut acc = 0.0;
+        for w in &omegas {
+            let (s, c) = quartercar::physics::road::phase_sin_cos(*w, black_box(t), 0.3);
+            acc += s + c;
+        }
+        black_box(acc);
+    });
+}
+
+/// A road case: name, key, Integer and Boolean (set true) start values.
+type RoadCase = (&'static str, &'static str, Vec<(IntegerVar, c_int)>, Vec<u32>);
+
+/// Steps of a road case's run (20 s at 1 ms).
+const ROAD_STEPS: usize = 20_000;
 
 fn print_table(cases: &[Case]) {
     println!();
@@ -675,6 +763,24 @@ fn print_table(cases: &[Case]) {
         ratio("road_sub_steps_new_h", "road_sub_steps")
     );
     println!("Wk filter alone, new h each step over a fixed h: {}", ratio("wk_step_new_h", "wk_step"));
+    println!();
+    for (key, goal) in [
+        ("road_step", 3.0),
+        ("road_bump", 3.0),
+        ("road_sine", 3.0),
+        ("road_iso_b", 10.0),
+        ("road_iso_b_lift", 15.0),
+        ("road_iso_e_lift", 20.0),
+    ] {
+        println!("{key} over road_flat (goal ≤ {goal}x): {}", ratio(key, "road_flat"));
+    }
+    println!("new h, flat road, same work (goal ≤ 5x): {}", ratio("probe_flat_new_h", "probe_flat"));
+    if let (Some(new), Some(fixed), Some(pass)) = (get("probe_iso_new_h"), get("probe_iso"), get("sincos_360")) {
+        println!(
+            "new h, ISO B: {new:.1} ns = {:.2}x (one pass of 360 sin_cos {pass:.1} ns + the fixed-h step {fixed:.1} ns) (goal ≤ 1.5x)",
+            new / (pass + fixed)
+        );
+    }
 }
 
 /// A flat JSON object of the medians (and the run times), for scripts/bench_fmpy.py.

@@ -6,7 +6,7 @@
   description="Rigid vehicle body in heave, pitch and roll (small angles), driven by four corner forces, stepped exactly"
   author="QuarterCar developers"
   version="0.1.0"
-  generationTool="QuarterCar fmi2-build"
+  generationTool="QuarterCar fmu-build"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
 

@@ -477,12 +477,27 @@ FULL_RMS_REF_DIVISIONS = 2
 _REFERENCES = {}
 
 
+# ActiveFullVehicle's corner with a tyre damper and a force-limited actuator
+# (xtask/src/ssp.rs ACTIVE_CORNER*; the tests read them back from the .ssv files).
+ACTIVE_CORNER = "FL"
+ACTIVE_CORNER_D_R = 400.0
+ACTIVE_CORNER_F_MAX = 80.0
+
+
 def full_vehicle_system(name):
     """(body parameters, corner sets in fvr.CORNERS order, corner parameter sets by name)."""
     comps = {c: p for c, _, p in read_system(ssp_path(name))}
     body = {k: comps["body"][k] for k in fvr.BODY}
     corner = [{k: comps[c][k] for k in fvr.FRONT} for c in fvr.CORNERS]
     return body, corner, {c: comps[c] for c in fvr.CORNERS}
+
+
+def full_vehicle_skyhooks(name):
+    """The Skyhook sets of the system in fvr.CORNERS order (sky_XX: c_sky, F_max), or None."""
+    comps = {c: p for c, _, p in read_system(ssp_path(name))}
+    if not all(f"sky_{c}" in comps for c in fvr.CORNERS):
+        return None
+    return [{k: comps[f"sky_{c}"][k] for k in ("c_sky", "F_max")} for c in fvr.CORNERS]
 
 
 def corner_road(t, p):
@@ -514,8 +529,12 @@ def _full_vehicle_reference(name, h_ref, t_end):
     body, corner, sets = full_vehicle_system(name)
     t = np.arange(_steps(h_ref, t_end) + 1) * h_ref
     road = np.column_stack([corner_road(t, sets[c]) for c in fvr.CORNERS])
-    q, _, qdd = fvr.simulate(t, road, body=body, corner=corner)
-    return t, q, qdd
+    skyhooks = full_vehicle_skyhooks(name)
+    if skyhooks is None:
+        q, _, qdd = fvr.simulate(t, road, body=body, corner=corner)
+        return t, q, qdd
+    q, _, qdd, force, switches = fvr.simulate_skyhook(t, road, skyhooks, body=body, corner=corner)
+    return t, q, qdd, force, switches
 
 
 def full_convergence(master, steps=STEPS, t_end=FULL_T):
@@ -537,13 +556,15 @@ def full_convergence(master, steps=STEPS, t_end=FULL_T):
     return errors, orders, peaks
 
 
-def full_rms(master, h=FULL_RMS_H, t_end=FULL_RMS_T):
-    """FullVehicle on the ISO roads: RMS heave, pitch and roll accelerations
-    (trapezoidal over [0, t_end], from rest) from the master and the 7-DOF reference."""
+def full_rms(master, h=FULL_RMS_H, t_end=FULL_RMS_T, system="FullVehicle", result=None):
+    """FullVehicle (or `system`, of the same components) on the ISO roads: RMS
+    heave, pitch and roll accelerations (trapezoidal over [0, t_end], from rest)
+    from the master and the 7-DOF reference. `result`: the master's run if
+    done already (its body.<motion>Acc signals at h)."""
     h_ref = h / FULL_RMS_REF_DIVISIONS
-    _, _, qdd = full_vehicle_reference("FullVehicle", h_ref, t_end)
+    _, _, qdd = full_vehicle_reference(system, h_ref, t_end)
     signals = [f"body.{m}Acc" for m in FULL_MOTIONS]
-    r = MASTERS[master](ssp_path("FullVehicle"), h, t_end, signals)
+    r = result or MASTERS[master](ssp_path(system), h, t_end, signals)
     t = np.concatenate([[0.0], r["time"]])
     ref = qdd[::FULL_RMS_REF_DIVISIONS]
     got, want = {}, {}
@@ -551,6 +572,45 @@ def full_rms(master, h=FULL_RMS_H, t_end=FULL_RMS_T):
         got[m] = trapz_rms(t, np.concatenate([[0.0], r[f"body.{m}Acc"]]))
         want[m] = trapz_rms(t, ref[:, i])
     return got, want
+
+
+def full_active(master, steps=STEPS, t_end=FULL_T):
+    """ActiveFullVehicle on its ISO roads against the 7-DOF reference with a
+    skyhook per corner (the limited corner clipped exactly): per step size the
+    max error of heave, pitch, roll and the limited corner's wheel y_R over
+    (0, t_end] and the observed orders (keyed by signal); at the smallest step the RMS accelerations (master and
+    reference) and the limited actuator's force (master and reference)."""
+    h_ref = min(steps) / FULL_REF_DIVISIONS
+    t_ref, q, qdd, force, switches = full_vehicle_reference("ActiveFullVehicle", h_ref, t_end)
+    k = fvr.CORNERS.index(ACTIVE_CORNER)
+    # The body's motions and the limited corner's wheel (its tyre damper acts there first).
+    wheel = f"{ACTIVE_CORNER}.y_R"
+    columns = {**{f"body.{m}": i for i, m in enumerate(FULL_MOTIONS)}, wheel: 3 + k}
+    signals = [*columns, *(f"body.{m}Acc" for m in FULL_MOTIONS), f"sky_{ACTIVE_CORNER}.F_A"]
+    errors = {s: [] for s in columns}
+    for h in steps:
+        r = MASTERS[master](ssp_path("ActiveFullVehicle"), h, t_end, signals)
+        stride = int(round(h / h_ref))
+        ref = q[stride::stride]
+        for s, i in columns.items():
+            errors[s].append(float(np.max(np.abs(r[s] - ref[:, i]))))
+    orders = {s: [math.log2(e[i] / e[i + 1]) for i in range(len(e) - 1)] for s, e in errors.items()}
+    peaks = {s: float(np.max(np.abs(q[:, i]))) for s, i in columns.items()}
+    t = np.concatenate([[0.0], r["time"]])
+    ref_acc = qdd[::stride]
+    rms = {
+        m: (trapz_rms(t, np.concatenate([[0.0], r[f"body.{m}Acc"]])), trapz_rms(t, ref_acc[:, i]))
+        for i, m in enumerate(FULL_MOTIONS)
+    }
+    return {
+        "errors": errors,
+        "orders": orders,
+        "peaks": peaks,
+        "rms": rms,
+        "force": r[f"sky_{ACTIVE_CORNER}.F_A"],
+        "reference_force": force[:, k],
+        "switches": [s for s in switches if k in s[1]],
+    }
 
 
 # ---------------------------------------------------------------------------

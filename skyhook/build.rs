@@ -1,5 +1,5 @@
-//! modelDescription.xml is the single source of the interface (see fmi2-build).
+//! modelDescription.xml is the single source of the interface (see fmu-build).
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
-    fmi2_build::run("modelDescription.xml");
+    fmu_build::run("modelDescription.xml");
 }

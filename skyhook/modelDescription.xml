@@ -6,7 +6,7 @@
   description="Skyhook damper controller for an active suspension: F_A = -c_sky * v_A, optionally saturated at F_max"
   author="QuarterCar developers"
   version="0.1.0"
-  generationTool="QuarterCar fmi2-build"
+  generationTool="QuarterCar fmu-build"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
 

@@ -12,7 +12,9 @@ use crate::physics::metrics::{
 };
 use crate::physics::model::{NU, NX, Stop, inp, out, st};
 use crate::physics::solver::CanonicalStep;
-use crate::physics::{Flag, Input, Mode, Output, Param, Parameters, Road, RoadParams, RoadType, Simulator, State};
+use crate::physics::{
+    Flag, Input, Mode, Output, Param, Parameters, Road, RoadClock, RoadParams, RoadType, Simulator, State,
+};
 use serde::{Deserialize, Serialize};
 
 /// Nominal magnitudes of [y_A, v_A, y_R, v_R] for Model Exchange solvers
@@ -40,6 +42,10 @@ pub struct QuarterCar {
     published: [f64; N_OUT],
     y_valid: bool,
     rest_valid: bool,
+    /// y_road is not in `published` yet: on a piece with sinusoids it is
+    /// evaluated directly (a function of t alone, whatever steps led
+    /// there), and only when read.
+    road_pending: bool,
     /// [`static_load_scale`] of the parameters, for the tyre-load metric.
     load_scale: f64,
     wk: WkFilter,
@@ -77,6 +83,10 @@ pub struct Snapshot {
     pub metrics: RideMetrics,
     /// Time the metrics started.
     pub metrics_start: f64,
+    /// Where the road's phasors are (they are rebuilt from it bit for bit;
+    /// None: there are none).
+    #[serde(default)]
+    pub road_clock: Option<RoadClock>,
 }
 
 /// The outputs besides y, by their index in `QuarterCar::rest`: y_road,
@@ -312,33 +322,7 @@ const OUTPUT_BY_VR: [u8; MAX_REAL_VR + 1] = {
     table
 };
 
-/// By value reference: the index of a Real input in [`Input`], or [`NONE`].
-const INPUT_BY_VR: [u8; MAX_REAL_VR + 1] = {
-    let mut table = [NONE; MAX_REAL_VR + 1];
-    let mut i = 0;
-    while i < RealVar::ALL.len() {
-        if let Role::Input(k) = role_of(RealVar::ALL[i]) {
-            table[RealVar::ALL[i].vr() as usize] = k as u8;
-        }
-        i += 1;
-    }
-    table
-};
 const NONE: u8 = u8::MAX;
-
-/// [min, max] of each input, from the XML, by its index in [`Input`].
-const INPUT_RANGE: [(f64, f64); NU] = {
-    let mut table = [(0.0, 0.0); NU];
-    let mut i = 0;
-    while i < NU {
-        table[i] = match RealVar::named(inp::NAMES[i]) {
-            Some(var) => var.range(),
-            None => panic!("an input of the physics has no variable"),
-        };
-        i += 1;
-    }
-    table
-};
 
 /// The Boolean parameters by the discriminant of their variable (None: `contact`).
 const FLAGS: [Option<Flag>; BooleanVar::ALL.len()] = {
@@ -555,6 +539,16 @@ impl QuarterCar {
         (ut[inp::Y_S], dut[inp::Y_S])
     }
 
+    /// The event indicators (guards of the mode) and their rates now.
+    fn guards_and_rates(&self) -> ([f64; 3], [f64; 3]) {
+        let x = self.model_state();
+        let g = self.sim.guards(self.mode, &x, self.road_now());
+        let xdot = self.sim.derivative(self.mode, &x, &self.u, &self.du, self.t, self.t);
+        let road = self.sim.road().derivatives(self.t);
+        let y_road = [road[0] + self.u[inp::Y_S], road[1] + self.du[inp::Y_S], road[2]];
+        (g, self.sim.guard_rates(self.mode, &x, &xdot, y_road))
+    }
+
     /// Rebuild the road after a road parameter changed; an invalid
     /// combination is remembered and refused at initialization.
     fn road_changed(&mut self) {
@@ -581,10 +575,30 @@ impl QuarterCar {
     }
 
     /// y_road: y_S plus the built-in profile (+ 0.0 without one, as the sum
-    /// with the road gives).
+    /// with the road gives); NaN and `road_pending` where the piece has
+    /// sinusoids ([`Self::fill_road_output`] evaluates it when read).
     #[inline]
-    fn road_output(&self) -> f64 {
-        if self.sim.road().is_none() { self.u[inp::Y_S] + 0.0 } else { self.road_now().0 }
+    fn road_output(&mut self) -> f64 {
+        self.road_pending = false;
+        if self.sim.road().is_none() {
+            self.u[inp::Y_S] + 0.0
+        } else if !self.sim.road().piece(self.t).sines.is_empty() {
+            self.road_pending = true;
+            f64::NAN
+        } else {
+            self.road_now().0
+        }
+    }
+
+    /// The pending y_road, evaluated directly, if `vrs` reads it.
+    #[inline(never)]
+    fn fill_road_output(&mut self, vrs: &[u32]) {
+        let vr = RealVar::y_road.vr();
+        if vrs.contains(&vr) {
+            let road = self.sim.road().eval(self.t).0;
+            self.published[usize::from(OUTPUT_BY_VR[vr as usize])] = self.u[inp::Y_S] + road;
+            self.road_pending = false;
+        }
     }
 
     /// [`Model::get_reals`] of a list with other variables than outputs.
@@ -594,6 +608,20 @@ impl QuarterCar {
             *o = self.get_real(*vr).ok_or(*vr)?;
         }
         Ok(())
+    }
+
+    /// The outputs as published, one table load each; false if any is stale or not an output.
+    fn read_current(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        if !(self.y_valid && self.rest_valid) || (self.road_pending && vrs.contains(&RealVar::y_road.vr())) {
+            return false;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match OUTPUT_BY_VR.get(*vr as usize).and_then(|i| self.published.get(usize::from(*i))) {
+                Some(v) => *o = *v,
+                None => return false,
+            }
+        }
+        true
     }
 
     /// New parameters (already checked).
@@ -632,6 +660,7 @@ impl Model for QuarterCar {
             published: [0.0; N_OUT],
             y_valid: false,
             rest_valid: false,
+            road_pending: false,
             load_scale: static_load_scale(params.static_tire_load()),
             wk: WkFilter::new(),
             metrics: RideMetrics::default(),
@@ -651,6 +680,7 @@ impl Model for QuarterCar {
             du: self.du.into(),
             metrics: self.metrics.clone(),
             metrics_start: self.metrics_start,
+            road_clock: self.sim.road_clock(),
         }
     }
 
@@ -665,9 +695,17 @@ impl Model for QuarterCar {
         }
         let m = &s.metrics;
         let finite = s.x.iter().chain(&s.u).chain(&s.du).chain([&s.t, &s.metrics_start, &m.time, &m.a_w_last]);
-        let finite = finite.chain(&m.integrals).chain(&m.wk_shifted.0).chain([&m.last.a_body, &m.last.travel]);
-        if !finite.chain([&m.last.tire_force, &m.wk_shift_h]).all(|v| v.is_finite()) {
+        if !finite.chain(&m.integrals).chain(&m.wk_shifted.0).chain([&m.wk_shift_h]).all(|v| v.is_finite()) {
             return Err(invalid("non-finite state, input, time or ride metric".into()));
+        }
+        // The first sample is the outputs at initialization, which an extreme
+        // input can overflow; a step never samples a non-finite value.
+        let last = [m.last.a_body, m.last.travel, m.last.tire_force];
+        if m.time > 0.0 && !last.iter().all(|v| v.is_finite()) {
+            return Err(invalid(format!("non-finite ride metric sample {last:?} after {} s", m.time)));
+        }
+        if s.road_clock.is_some_and(|c| !c.is_valid()) {
+            return Err(invalid("impossible road phasor clock".into()));
         }
         // The filter's shift must be a step size the filter can be discretized for.
         if m.wk_shift_h < 0.0 || m.filter_state(&WkFilter::new()).is_none() {
@@ -700,6 +738,7 @@ impl Model for QuarterCar {
         self.du = Input::from(s.du);
         self.metrics = s.metrics.clone();
         self.metrics_start = s.metrics_start;
+        self.sim.set_road_clock(s.road_clock.as_ref(), s.mode);
         self.invalidate();
     }
 
@@ -713,25 +752,17 @@ impl Model for QuarterCar {
             Role::Parameter(p) => self.sim.parameters().get(p),
             Role::Road(r) => r.get(&self.road),
             Role::Input(i) => self.u[i],
-            Role::Output(_) | Role::Rest(_) => self.published()[usize::from(OUTPUT_BY_VR[vr as usize])],
+            Role::Output(_) | Role::Rest(_) => {
+                self.published();
+                if self.road_pending {
+                    self.fill_road_output(&[vr]);
+                }
+                self.published[usize::from(OUTPUT_BY_VR[vr as usize])]
+            }
             Role::Derivative(i) => {
                 self.sim.derivative(self.mode, &self.model_state(), &self.u, &self.du, self.t, self.t)[i]
             }
         })
-    }
-
-    #[inline(always)]
-    fn read_current(&self, vrs: &[u32], out: &mut [f64]) -> bool {
-        if !(self.y_valid && self.rest_valid) {
-            return false;
-        }
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match OUTPUT_BY_VR.get(*vr as usize).and_then(|i| self.published.get(usize::from(*i))) {
-                Some(v) => *o = *v,
-                None => return false,
-            }
-        }
-        true
     }
 
     #[inline]
@@ -741,6 +772,9 @@ impl Model for QuarterCar {
             return Ok(());
         }
         self.published();
+        if self.road_pending {
+            self.fill_road_output(vrs);
+        }
         if self.read_current(vrs, out) { Ok(()) } else { self.get_reals_slowly(vrs, out) }
     }
 
@@ -760,26 +794,6 @@ impl Model for QuarterCar {
             ));
         }
         Ok(())
-    }
-
-    #[inline]
-    fn set_inputs(&mut self, vrs: &[u32], values: &[f64]) -> bool {
-        // Set in a copy, taken only when every value is an input in range.
-        // Lane by lane, not indexed: an indexed write puts the copy on the
-        // stack, and reading it back whole stalls (a wide load of narrow
-        // stores is not store-forwarded on x86).
-        let mut u = self.u;
-        for (vr, v) in vrs.iter().zip(values) {
-            let k = usize::from(INPUT_BY_VR.get(*vr as usize).copied().unwrap_or(NONE));
-            let Some(&(lo, hi)) = INPUT_RANGE.get(k) else { return false };
-            if !(v.is_finite() && *v >= lo && *v <= hi) {
-                return false;
-            }
-            u = Input::from_fn(|j, _| if j == k { *v } else { u[j] });
-        }
-        self.u = u;
-        self.invalidate();
-        true
     }
 
     fn set_real(&mut self, vr: u32, value: f64) {
@@ -1021,12 +1035,7 @@ impl Model for QuarterCar {
         // An event means an indicator reached z ≤ 0. A solver often stops
         // exactly on the root (z = 0): then the rate decides whether the
         // guard is on its way out.
-        let x = self.model_state();
-        let g = self.sim.guards(self.mode, &x, self.road_now());
-        let xdot = self.sim.derivative(self.mode, &x, &self.u, &self.du, self.t, self.t);
-        let road = self.sim.road().derivatives(self.t);
-        let y_road = [road[0] + self.u[inp::Y_S], road[1] + self.du[inp::Y_S], road[2]];
-        let rates = self.sim.guard_rates(self.mode, &x, &xdot, y_road);
+        let (g, rates) = self.guards_and_rates();
         let mut mode = self.mode;
         for slot in 0..g.len() {
             if g[slot] < 0.0 || (g[slot] == 0.0 && rates[slot] < 0.0) {
@@ -1051,7 +1060,7 @@ impl Model for QuarterCar {
         Ok(())
     }
 
-    fn completed_integrator_step(&mut self) {
+    fn completed_integrator_step(&mut self) -> Option<String> {
         let t0 = self.metrics_start + self.metrics.time;
         let h = self.t - t0;
         if h > 0.0 {
@@ -1060,6 +1069,11 @@ impl Model for QuarterCar {
             let _ = self.metrics.add(&self.wk, h, t0, next);
             self.rest_valid = false;
         }
+        // A guard of the mode below zero and not on its way back is an event
+        // the master missed (fmusim's Euler compares stale indicators).
+        let (g, rates) = self.guards_and_rates();
+        let slot = (0..g.len()).find(|&k| g[k] < 0.0 && rates[k] <= 0.0)?;
+        Some(format!("event indicator {slot} = {} is negative in the current mode", g[slot]))
     }
 
     fn do_step_events(
@@ -1186,6 +1200,21 @@ impl QuarterCar {
     /// Road profile or contact nonlinearities: the piecewise-exact step.
     #[inline(never)]
     fn step_piecewise(&mut self, t: f64, h: f64, hc: f64, log: &dyn Log) -> Result<(), String> {
+        let clock = self.sim.road_clock();
+        let result = self.step_piecewise_taken(t, h, hc, log);
+        self.unless_taken(&result, clock);
+        result
+    }
+
+    /// A refused step leaves the road phasors where they were: the
+    /// simulator may have advanced them over some of the step's sub-steps.
+    fn unless_taken<T>(&mut self, result: &Result<T, String>, clock: Option<RoadClock>) {
+        if result.is_err() {
+            self.sim.set_road_clock(clock.as_ref(), self.mode);
+        }
+    }
+
+    fn step_piecewise_taken(&mut self, t: f64, h: f64, hc: f64, log: &dyn Log) -> Result<(), String> {
         let (mut x, mut mode) = (self.model_state(), self.mode);
         let report = self.sim.step(&mut x, &mut mode, &self.u, &self.du, t, h).map_err(|e| e.to_string())?;
         if report.switches > 0 {
@@ -1204,6 +1233,19 @@ impl QuarterCar {
     /// accepts (FMI 3.0 early return); otherwise the same step as
     /// `step_piecewise`, bit for bit.
     fn step_piecewise_events(
+        &mut self,
+        t: f64,
+        h: f64,
+        log: &dyn Log,
+        event: &mut dyn FnMut(f64) -> bool,
+    ) -> Result<Option<f64>, String> {
+        let clock = self.sim.road_clock();
+        let result = self.step_piecewise_events_taken(t, h, log, event);
+        self.unless_taken(&result, clock);
+        result
+    }
+
+    fn step_piecewise_events_taken(
         &mut self,
         t: f64,
         h: f64,
@@ -1341,6 +1383,51 @@ mod tests {
             assert_eq!(role(*d), Role::Derivative(i));
             assert_eq!(d.name(), format!("der({})", s.name()));
         }
+    }
+
+    #[test]
+    fn a_serialized_state_continues_the_iso_road_bit_for_bit() {
+        // ISO class E with lift-off, the state taken after switches and in
+        // the middle of a chain of phasor products, through JSON into a fresh
+        // car: the same bits from there on. Restored into a car stepping at
+        // another h, the same motion.
+        let log = crate::fmi::NoLog;
+        let make = || {
+            let mut car = QuarterCar::new();
+            car.set_integer(IntegerVar::roadType.vr(), 7);
+            car.set_integer(IntegerVar::roadClass.vr(), 5);
+            car.set_boolean(BooleanVar::tireLiftOff.vr(), true);
+            car.exit_initialization(&log).unwrap();
+            car
+        };
+        let h = 1e-3;
+        let mut a = make();
+        let mut k = 0;
+        while a.mode.contact || a.sim.road_clock().is_none_or(|c| c.steps < 3) {
+            a.do_step(k as f64 * h, h, &log).unwrap();
+            k += 1;
+        }
+        let json = serde_json::to_string(&a.snapshot()).unwrap();
+        let state: Snapshot = serde_json::from_str(&json).unwrap();
+        assert!(QuarterCar::check_snapshot(&state, true).is_ok());
+        let (mut b, mut c) = (make(), make());
+        b.restore(&state);
+        c.restore(&state);
+        let y_road = RealVar::y_road.vr();
+        assert_eq!(a.get_real(y_road).unwrap().to_bits(), b.get_real(y_road).unwrap().to_bits());
+        let mut lifted = 0;
+        for j in 0..2000 {
+            let t = (k + j) as f64 * h;
+            a.do_step(t, h, &log).unwrap();
+            b.do_step(t, h, &log).unwrap();
+            assert_eq!(a.x.map(f64::to_bits), b.x.map(f64::to_bits), "step {j}");
+            assert_eq!((a.mode, a.get_real(y_road).map(f64::to_bits)), (b.mode, b.get_real(y_road).map(f64::to_bits)));
+            lifted += usize::from(!a.mode.contact);
+            c.do_step(t, h / 2.0, &log).unwrap();
+            c.do_step(t + h / 2.0, h / 2.0, &log).unwrap();
+            assert!((a.x - c.x).amax() <= 1e-11, "step {j}: {} vs {}", a.x, c.x);
+        }
+        assert!(lifted > 0, "the wheel must leave the road after the restore too");
     }
 
     #[test]

@@ -20,8 +20,11 @@
 //! the FMU (a log message built with loggingOn = true), is detected.
 //!
 //! The logger is a non-variadic function cast to the variadic C type, as in
-//! `tests/common` (valid on x86_64 and aarch64 Linux only, hence the cfg).
-#![cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
+//! `tests/common` (valid on x86_64 and aarch64 Linux and x86_64 Windows, hence the cfg).
+#![cfg(any(
+    all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")),
+    all(target_os = "windows", target_arch = "x86_64")
+))]
 
 use quartercar::fmi::api;
 use quartercar::fmi::types::{
@@ -315,7 +318,7 @@ fn first_order_hold_step_allocates_nothing() {
     }
     assert!(ok, "a call failed");
     assert!(y.iter().chain(&dy).all(|v| v.is_finite()), "{y:?} {dy:?}");
-    assert_eq!(differentiable.len(), 11, "the 9 kinematic outputs, y_road and F_B: {differentiable:?}");
+    assert_eq!(differentiable.len(), 12, "the 9 kinematic outputs, y_road, F_B and wheelLoad: {differentiable:?}");
     assert_eq!(
         (set, set_der, step, get, get_der),
         (0, 0, 0, 0, 0),

@@ -7,9 +7,6 @@
 //! and, where there is one, the variable), move the instance to Error and
 //! change nothing else: the instance's whole state (fmi2GetFMUstate,
 //! serialized) is compared before and after.
-//!
-//! A defect found here or by the random sequences of tests/conformance gets
-//! a reproducer marked `#[ignore = "bug: …"]` until it is fixed.
 #![cfg(any(
     all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")),
     all(target_os = "windows", target_arch = "x86_64")
@@ -318,13 +315,12 @@ fn an_accepted_step_has_finite_outputs() {
 }
 
 /// A state fmi2GetFMUstate gave must restore. With y_S = f64::MAX (finite,
-/// so accepted) the ride metrics' last tyre force overflows at
-/// initialization; the state then holds it (serialized as `null`) and
-/// fmi2SetFMUstate refuses it. (Found by tests/conformance random sequences;
-/// the conformance oracle tolerates it while
-/// `random::oracle::DEFECT_EXTREME_STATE_NOT_RESTORABLE` is true.)
+/// so accepted) the dynamic tyre force overflows at initialization, and the
+/// ride metrics' first sample holds it: the state and its serialized bytes
+/// must carry the +inf (JSON has no number for it) and restore to the same
+/// values. (Found by tests/conformance random sequences; for every FMU and
+/// input: `fmu_state::a_state_after_an_extreme_input_restores` there.)
 #[test]
-#[ignore = "bug: fmi2SetFMUstate refuses the state fmi2GetFMUstate gave after y_S = f64::MAX (non-finite ride metric)"]
 fn a_state_got_after_an_extreme_input_restores() {
     let inst = Instance::new("extreme input", true);
     assert_eq!(inst.setup_experiment(0.0, None), OK);
@@ -333,9 +329,14 @@ fn a_state_got_after_an_extreme_input_restores() {
     assert_eq!(inst.exit_initialization_mode(), OK, "{:?}", inst.log.errors());
     let mut state = inst.new_fmu_state();
     assert_eq!(inst.set_fmu_state(state), OK, "a state fmi2GetFMUstate gave: {:?}", inst.log.errors());
+    let force = inst.real(&[vr("tireForce")])[0];
+    assert_eq!(force, f64::INFINITY, "the dynamic tyre force overflows");
     let bytes = inst.serialize_fmu_state(state);
     let mut copy: FmuState = null_mut();
     assert_eq!(inst.deserialize_fmu_state(&bytes, &mut copy), OK, "its bytes: {:?}", inst.log.errors());
+    let other = Instance::new("extreme input copy", true);
+    assert_eq!(other.set_fmu_state(copy), OK, "{:?}", other.log.errors());
+    assert_eq!(other.real(&[vr("tireForce")])[0], force);
     assert_eq!(inst.free_fmu_state(&mut copy), OK);
     assert_eq!(inst.free_fmu_state(&mut state), OK);
 }

@@ -11,7 +11,10 @@
 //!
 //! Only on targets where the non-variadic capturing logger receives the
 //! variadic argument correctly (see `common::LoggerFn`).
-#![cfg(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")))]
+#![cfg(any(
+    all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64")),
+    all(target_os = "windows", target_arch = "x86_64")
+))]
 
 mod common;
 

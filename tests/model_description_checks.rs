@@ -1,7 +1,7 @@
-//! The build (fmi2-build) refuses an inconsistent modelDescription.xml with
+//! The build (fmu-build) refuses an inconsistent modelDescription.xml with
 //! a message that names the problem: fed mutated copies of the real XML.
 
-use fmi2_build as build_script;
+use fmu_build as build_script;
 
 const XML: &str = include_str!("../modelDescription.xml");
 

@@ -32,6 +32,7 @@ type Str = *const c_char;
 type State = *mut c_void;
 
 const OK: S = 0;
+const WARNING: S = 1;
 const ERROR: S = 3;
 const CO_SIMULATION: c_int = 1;
 const LAST_SUCCESSFUL_TIME: c_int = 2;
@@ -552,7 +553,6 @@ fn bogus_state_handles<L: Api>(lib: &L, _other: &L) {
     // fmi2FreeFMUstate with the handle itself, or values that cannot be the
     // address of the master's variable.
     for (what, p, reason) in [
-        ("the live handle itself (fmusim's mistake)", state.cast::<State>(), "live FMU state itself"),
         ("a freed handle itself", stale_copy.cast::<State>(), "freed FMU state itself"),
         ("0x1", std::ptr::dangling_mut::<u8>().cast::<State>(), "not a valid address"),
         ("0x1001", 0x1001 as *mut State, "not a valid address"),
@@ -592,6 +592,40 @@ fn bogus_state_handles<L: Api>(lib: &L, _other: &L) {
     assert_eq!(a.free_state(&mut again), ERROR, "a double free");
     assert_eq!(a.set_state(copy), ERROR, "a freed state");
     drop(heap);
+}
+
+/// fmusim 0.0.39's `--final-fmu-state-file` and `--initial-fmu-state-file`
+/// pass the state itself to fmi2FreeFMUstate / fmi3FreeFMUState, not its
+/// address. The FMU knows the value is a live state: it frees it, logs a
+/// warning naming the mistake and returns Warning, so the save and the
+/// resume complete as fmusim makes them; a second free of the same handle is
+/// refused (Error, "freed FMU state itself").
+fn state_passed_itself_to_free<L: Api>(lib: &L, _other: &L) {
+    // The save: step, get the state, serialize it, free it as fmusim does.
+    let a = Inst::new(lib, "save", false);
+    assert_eq!(a.step(1e-3), OK);
+    let t = a.time();
+    let state = a.new_state();
+    let (status, bytes) = a.serialize(state);
+    assert_eq!(status, OK, "{:?}", a.log.all());
+    a.log.clear();
+    assert_eq!(a.free_state(state.cast::<State>()), WARNING, "freeing the state itself: {:?}", a.log.all());
+    assert!(a.log.contains("is a live FMU state itself"), "the warning names the mistake: {:?}", a.log.all());
+    assert_eq!(a.set_state(state), ERROR, "the state passed itself was freed");
+    a.log.clear();
+    assert_eq!(a.free_state(state.cast::<State>()), ERROR, "a second free of the same handle");
+    assert!(a.log.contains("freed FMU state itself"), "{:?}", a.log.all());
+    // The resume: a new instance takes the bytes, restores them, frees the state as fmusim does, steps on.
+    let b = Inst::new(lib, "resume", false);
+    let mut resumed = null_mut();
+    // SAFETY: `bytes` holds its length; `resumed` is writable.
+    assert_eq!(unsafe { lib.deserialize(b.c, bytes.as_ptr(), bytes.len(), &mut resumed) }, OK, "{:?}", b.log.all());
+    assert_eq!(b.set_state(resumed), OK, "{:?}", b.log.all());
+    assert_eq!(b.free_state(resumed.cast::<State>()), WARNING, "{:?}", b.log.all());
+    assert_eq!(b.time(), t, "resumed at the saved time");
+    assert_eq!(values_of(&b.snapshot()), values_of(&bytes), "resumed with the saved values");
+    assert_eq!(b.step(1e-3), OK, "{:?}", b.log.all());
+    assert_eq!(b.set_state(resumed), ERROR, "the resumed state passed itself was freed");
 }
 
 /// A state of another instance of the same FMU restores, serializes,
@@ -896,6 +930,7 @@ fn reload<L: Api>(path: &Path, guid: &str) {
 fn run_named<L: Api>(case: &str, lib: &L, other: &L) {
     match case {
         "bogus_state_handles" => bogus_state_handles(lib, other),
+        "state_passed_itself_to_free" => state_passed_itself_to_free(lib, other),
         "other_instance_states" => other_instance_states(lib, other),
         "other_fmu_states" => other_fmu_states(lib, other),
         "forgotten_states" => forgotten_states(lib, other),
@@ -959,7 +994,7 @@ fn library(k: usize) -> PathBuf {
 fn run_case(case: &str, k: usize, fmi: u8) {
     let exe = std::env::current_exe().unwrap();
     let mut cmd = Command::new(&exe);
-    cmd.args(["child", "--exact", "--nocapture", "--test-threads=1"])
+    cmd.args(["child", "--exact", "--ignored", "--nocapture", "--test-threads=1"])
         .env("ROBUSTNESS_CASE", case)
         .env("ROBUSTNESS_FMU", k.to_string())
         .env("ROBUSTNESS_FMI", fmi.to_string())
@@ -969,7 +1004,10 @@ fn run_case(case: &str, k: usize, fmi: u8) {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        out.status.success() && stdout.contains(&format!("robustness case {case} passed")),
+        // The child's harness ran the one child test, and the case said it passed.
+        out.status.success()
+            && stdout.contains("test result: ok. 1 passed")
+            && stdout.contains(&format!("robustness case {case} passed")),
         "{case} on {} (FMI {fmi}): {} (a crash is a signal)\n--- stdout\n{stdout}\n--- stderr\n{stderr}",
         FMUS[k].0,
         out.status
@@ -985,10 +1023,13 @@ fn all(case: &str) {
     }
 }
 
-/// The child: runs the case named by `ROBUSTNESS_CASE` (nothing without it).
+/// The child: runs the case named by `ROBUSTNESS_CASE`. Only in a child
+/// process of `run_case` (ignored otherwise, so it never counts as a pass);
+/// run without a case it fails.
 #[test]
+#[ignore = "the child process of the robustness tests (run_case runs it with --ignored)"]
 fn child() {
-    let Ok(case) = std::env::var("ROBUSTNESS_CASE") else { return };
+    let case = std::env::var("ROBUSTNESS_CASE").expect("a child runs a case: ROBUSTNESS_CASE is not set");
     let k: usize = std::env::var("ROBUSTNESS_FMU").unwrap().parse().unwrap();
     let fmi = std::env::var("ROBUSTNESS_FMI").unwrap();
     let (path, other) =
@@ -1019,6 +1060,11 @@ fn child() {
 #[test]
 fn invalid_state_handles_are_refused_without_a_crash() {
     all("bogus_state_handles");
+}
+
+#[test]
+fn a_state_passed_itself_to_free_is_freed_with_a_warning() {
+    all("state_passed_itself_to_free");
 }
 
 #[test]

@@ -58,6 +58,7 @@ pub struct Api {
     pub get_real: unsafe extern "C" fn(C, *const u32, usize, *mut f64) -> S,
     pub get_boolean: unsafe extern "C" fn(C, *const u32, usize, *mut c_int) -> S,
     pub set_integer: unsafe extern "C" fn(C, *const u32, usize, *const c_int) -> S,
+    pub set_boolean: unsafe extern "C" fn(C, *const u32, usize, *const c_int) -> S,
     pub set_real_input_derivatives: unsafe extern "C" fn(C, *const u32, usize, *const c_int, *const f64) -> S,
     pub do_step: unsafe extern "C" fn(C, f64, f64, c_int) -> S,
     pub set_time: unsafe extern "C" fn(C, f64) -> S,
@@ -89,6 +90,7 @@ impl Api {
             get_real: sym!("fmi2GetReal"),
             get_boolean: sym!("fmi2GetBoolean"),
             set_integer: sym!("fmi2SetInteger"),
+            set_boolean: sym!("fmi2SetBoolean"),
             set_real_input_derivatives: sym!("fmi2SetRealInputDerivatives"),
             do_step: sym!("fmi2DoStep"),
             set_time: sym!("fmi2SetTime"),
@@ -112,6 +114,17 @@ impl<'a> Instance<'a> {
     /// Instantiated as `name` (loggingOn = false) with the integer
     /// parameters set, then initialized.
     pub fn new(api: &'a Api, fmu_type: c_int, name: &CStr, integers: &[(IntegerVar, c_int)]) -> Self {
+        Self::with_start(api, fmu_type, name, integers, &[])
+    }
+
+    /// [`Self::new`], with Boolean parameters (value references) set to true too.
+    pub fn with_start(
+        api: &'a Api,
+        fmu_type: c_int,
+        name: &CStr,
+        integers: &[(IntegerVar, c_int)],
+        booleans: &[u32],
+    ) -> Self {
         let callbacks = Box::new(Callbacks {
             logger: Some(logger),
             allocate_memory: std::ptr::null(),
@@ -127,6 +140,9 @@ impl<'a> Instance<'a> {
         unsafe {
             for (var, value) in integers {
                 assert_eq!((api.set_integer)(c, &var.vr(), 1, value), OK, "set {}", var.name());
+            }
+            for vr in booleans {
+                assert_eq!((api.set_boolean)(c, vr, 1, &1), OK, "set Boolean {vr}");
             }
             assert_eq!((api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), OK);
             assert_eq!((api.enter_initialization_mode)(c), OK);

@@ -1,7 +1,7 @@
 //! Body: the rigid vehicle body in heave, pitch and roll (small angles),
 //! driven by the four corner forces of QuarterCar corners, as a plain Rust
-//! model ([`BodyDynamics`]) and as an FMI 2.0 FMU (Co-Simulation and Model
-//! Exchange) on the workspace's `fmi2` layer.
+//! model ([`BodyDynamics`]) and as an FMI 2.0 and FMI 3.0 FMU (Co-Simulation
+//! and Model Exchange) on the workspace's FMI layers.
 //!
 //! Conventions: z up from static equilibrium; pitch positive nose up
 //! (z_front = heave + l_f·pitch, z_rear = heave − l_r·pitch); roll positive
@@ -308,6 +308,7 @@ impl Model for Body {
 }
 
 fmi2::export_fmi2!(crate::Body);
+fmi3::export_fmi3!(crate::Body);
 
 #[cfg(test)]
 mod tests {

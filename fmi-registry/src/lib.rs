@@ -17,30 +17,12 @@
 //! the FMU sees; that case is indistinguishable).
 //!
 //! **One call at a time.** A call takes the instance pointer out of its
-//! slot with one atomic swap (leaving null) and puts it back when it ends,
-//! so no two calls ever hold the same instance. A call that finds null is
-//! refused: [`Refusal::InUse`] if the slot is live (another thread, or a
-//! callback re-entering), else [`Refusal::Unknown`]. The swap (acquire) and
-//! the store that ends a call (release) also order one thread's calls before
-//! the next one's, whichever threads they come from.
-//!
-//! **The owner thread's calls take no atomic read-modify-write.** A locked
-//! instruction costs more than the rest of a one-value `fmi2GetReal`
-//! (about 10 ns of a 16 ns `fmi2SetReal` on the 2-core Xeon VM), and masters
-//! make every call of an instance from one thread. So a slot is *biased* to
-//! the thread of its last swapped call ([`thread_key`]): that thread enters
-//! by plain stores, marking the slot busy and then checking that the bias
-//! still holds. Any other thread takes the swap and, to enter, *revokes* the
-//! bias: it clears the owner, runs a process-wide memory barrier
-//! ([`barrier::heavy`]: `membarrier` on Linux, `FlushProcessWriteBuffers` on
-//! Windows), and then reads the busy mark, which is now either visible (the
-//! owner is inside a call: refused as in use) or, if not, the owner's next
-//! check sees the cleared bias and takes the swap. This is the asymmetric
-//! Dekker handshake of biased locking. A bias is revoked at most [`MOVES`]
-//! times per instance, so a master that alternates threads pays the barrier
-//! (about 2 µs) a bounded number of times and then the swap on every call. Where
-//! no such barrier exists (the kernel refuses it, or under Wine, whose
-//! barrier is no barrier) slots are never biased.
+//! slot with one atomic swap (leaving null) and puts it back with one store
+//! when it ends, so no two calls ever hold the same instance, on any thread.
+//! A call that finds null is refused: [`Refusal::InUse`] if the slot is live
+//! (another thread, or a callback re-entering), else [`Refusal::Unknown`].
+//! The swap (acquire) and the store that ends a call (release) also order
+//! one thread's calls before the next one's, whichever threads they come from.
 //!
 //! **FMU states.** A state handle is a token, never an address: a number in
 //! a range no user-space pointer has, looked up in a table before use, and
@@ -48,7 +30,7 @@
 //! from live ones.
 //!
 //! The statics last as long as the library: the FMU is linked with
-//! `-z nodelete` (`fmi2_build::run`), so a master that dlcloses it with an
+//! `-z nodelete` (`fmu_build::run`), so a master that dlcloses it with an
 //! instance alive and loads it again (ecos does) finds it still registered.
 
 use fmu_model::Model;
@@ -56,7 +38,7 @@ use std::collections::HashMap;
 use std::ffi::c_void;
 use std::marker::PhantomData;
 use std::ptr::NonNull;
-use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU8, AtomicU64, AtomicUsize, Ordering::*, compiler_fence};
+use std::sync::atomic::{AtomicPtr, AtomicU8, AtomicU64, AtomicUsize, Ordering::*};
 use std::sync::{Mutex, MutexGuard};
 
 /// How many instances of one layer can be alive at once in one process
@@ -69,10 +51,6 @@ const NAME: usize = 64;
 const FREE: u8 = 0;
 const CLAIMED: u8 = 1;
 const LIVE: u8 = 2;
-
-/// How often the bias of one instance may be revoked; after that the
-/// instance is entered by the swap alone.
-pub const MOVES: u8 = 2;
 
 /// Instance ids, never reused (shared by the layers of one binary).
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
@@ -89,22 +67,13 @@ pub const fn tag_of(guid: &str) -> u32 {
     if h == 0 { 1 } else { h }
 }
 
-/// One entry of the instance registry (two cache lines, so instances used
-/// by different threads share no line; a power of two, so a component is
-/// checked with a mask).
+/// One entry of the instance registry (a power of two in size, so a
+/// component is checked with a mask; two cache lines, so instances used by
+/// different threads share no line).
 #[repr(C, align(128))]
 pub struct Slot {
-    /// The instance; null while a swapped call holds it, or when the slot is not live.
+    /// The instance; null while a call holds it, or when the slot is not live.
     inst: AtomicPtr<c_void>,
-    /// The instance again, for the owner thread's entry (`inst` may be null
-    /// for a moment while another thread revokes the bias).
-    ptr: AtomicPtr<c_void>,
-    /// The thread the slot is biased to ([`thread_key`]), 0 if none.
-    owner: AtomicUsize,
-    /// Set while a call holds the instance (by either entry).
-    busy: AtomicBool,
-    /// How often the bias was revoked.
-    moves: AtomicU8,
     /// FREE, CLAIMED (being registered) or LIVE.
     state: AtomicU8,
     /// The instance's id (the owner of its FMU states).
@@ -120,10 +89,6 @@ impl Slot {
     const fn new() -> Self {
         Self {
             inst: AtomicPtr::new(std::ptr::null_mut()),
-            ptr: AtomicPtr::new(std::ptr::null_mut()),
-            owner: AtomicUsize::new(0),
-            busy: AtomicBool::new(false),
-            moves: AtomicU8::new(0),
             state: AtomicU8::new(FREE),
             id: AtomicU64::new(0),
             logger: AtomicUsize::new(0),
@@ -149,119 +114,25 @@ pub enum Refusal {
 pub struct Held(NonNull<c_void>);
 
 impl Held {
-    /// The instance of a swapped call.
-    #[inline(always)]
-    fn swapped(p: NonNull<c_void>) -> Self {
-        Self(p)
-    }
-
-    /// The instance of a call of the owner thread: tagged in the low bit
-    /// (an instance is a box of at least 2-byte alignment), so that the
-    /// whole is one register.
-    #[inline(always)]
-    fn biased(p: NonNull<c_void>) -> Self {
-        Self(p.map_addr(|a| a | 1))
-    }
-
     /// The instance (as registered).
-    #[inline(always)]
     pub fn ptr(&self) -> *mut c_void {
-        self.0.as_ptr().map_addr(|a| a & !1)
-    }
-
-    /// Whether the call entered without the swap (the slot is biased to its thread).
-    #[inline(always)]
-    pub fn is_biased(&self) -> bool {
-        self.0.addr().get() & 1 == 1
+        self.0.as_ptr()
     }
 }
 
 impl Slot {
     /// Take the instance for one call.
-    #[inline(always)]
     pub fn try_enter(&self) -> Result<Held, Refusal> {
-        match self.try_enter_biased() {
-            Some(held) => Ok(held),
-            None => self.enter_swapped(),
+        match NonNull::new(self.inst.swap(std::ptr::null_mut(), Acquire)) {
+            Some(p) => Ok(Held(p)),
+            None if self.state.load(Acquire) == LIVE => Err(Refusal::InUse),
+            None => Err(Refusal::Unknown),
         }
-    }
-
-    /// The owner thread's entry alone: the instance, or None if the slot
-    /// is not biased to this thread or is busy (nothing changed; the swap
-    /// of [`Slot::try_enter`] then decides). Without a call, so a caller
-    /// that leaves the rest to a path of its own out of line needs no frame.
-    #[inline(always)]
-    pub fn try_enter_biased(&self) -> Option<Held> {
-        let me = thread_key();
-        if self.owner.load(Relaxed) == me && !self.busy.load(Relaxed) {
-            self.busy.store(true, Relaxed);
-            // The hardware may still reorder this load before the store: a
-            // revoking thread's barrier (`barrier::heavy`) orders them.
-            compiler_fence(SeqCst);
-            if self.owner.load(Relaxed) == me {
-                // SAFETY: `ptr` is the registered (non-null) instance while the slot is live.
-                return Some(Held::biased(unsafe { NonNull::new_unchecked(self.ptr.load(Relaxed)) }));
-            }
-            self.busy.store(false, Release);
-        }
-        None
-    }
-
-    /// Take the instance by the swap, revoking another thread's bias.
-    #[inline(never)]
-    fn enter_swapped(&self) -> Result<Held, Refusal> {
-        let Some(p) = NonNull::new(self.inst.swap(std::ptr::null_mut(), Acquire)) else {
-            return Err(self.why_not());
-        };
-        let owner = self.owner.load(Relaxed);
-        if owner != 0 && owner != thread_key() {
-            self.owner.store(0, Relaxed);
-            self.moves.store(self.moves.load(Relaxed).saturating_add(1), Relaxed);
-            barrier::heavy();
-        }
-        // Set: a call of the owner in progress (on its thread: re-entered).
-        if self.busy.load(Acquire) {
-            self.inst.store(p.as_ptr(), Release);
-            return Err(Refusal::InUse);
-        }
-        self.busy.store(true, Relaxed);
-        Ok(Held::swapped(p))
     }
 
     /// End a call that holds the slot: the instance goes back.
-    #[inline(always)]
     pub fn release(&self, held: Held) {
-        if held.is_biased() {
-            self.busy.store(false, Release);
-        } else {
-            self.release_swapped(held.ptr());
-        }
-    }
-
-    /// End a call entered by [`Slot::try_enter_biased`] (the same as
-    /// [`Slot::release`] for it, without the test for a swapped call).
-    #[inline(always)]
-    pub fn release_biased(&self, held: Held) {
-        debug_assert!(held.is_biased());
-        self.busy.store(false, Release);
-    }
-
-    /// End a swapped call: bias the slot to this thread if it may be, and
-    /// put the instance back.
-    #[inline(never)]
-    fn release_swapped(&self, p: *mut c_void) {
-        if self.owner.load(Relaxed) == 0 && self.moves.load(Relaxed) < MOVES && barrier::available() {
-            self.owner.store(thread_key(), Relaxed);
-        }
-        self.busy.store(false, Relaxed);
-        self.inst.store(p, Release);
-    }
-
-    /// Why the slot had no instance to take.
-    #[cold]
-    #[inline(never)]
-    fn why_not(&self) -> Refusal {
-        if self.state.load(Acquire) == LIVE { Refusal::InUse } else { Refusal::Unknown }
+        self.inst.store(held.ptr(), Release);
     }
 
     /// The instance id (owner of FMU states).
@@ -284,20 +155,9 @@ impl Slot {
     }
 
     /// Unregister the instance of a held slot (FreeInstance) and return it;
-    /// the slot is free for a new instance.
+    /// the slot is free for a new instance. The pointer stays out of the
+    /// slot, so every later call is refused.
     pub fn unregister(&self, held: Held) -> *mut c_void {
-        if held.is_biased() {
-            // Take the pointer out too: a revoking thread that holds it for a
-            // moment sees the busy mark and puts it back.
-            while self.inst.swap(std::ptr::null_mut(), Acquire).is_null() {
-                std::hint::spin_loop();
-            }
-        }
-        // The pointer stays null; then the slot is freed.
-        self.ptr.store(std::ptr::null_mut(), Relaxed);
-        self.owner.store(0, Relaxed);
-        self.moves.store(0, Relaxed);
-        self.busy.store(false, Relaxed);
         self.logger.store(0, Relaxed);
         self.state.store(FREE, Release);
         held.ptr()
@@ -326,7 +186,6 @@ impl Registry {
     }
 
     /// The slot that `c` names, by address arithmetic only (nothing of `c` is read).
-    #[inline(always)]
     pub fn slot_of(&'static self, c: *mut c_void) -> Option<&'static Slot> {
         // In the array and on a slot boundary, as one mask test: the array's
         // size and the slot's are powers of two.
@@ -343,7 +202,7 @@ impl Registry {
         }
     }
 
-    /// Register a new instance `inst` (non-null, 2-byte aligned at least):
+    /// Register a new instance `inst` (non-null):
     /// its id and its component, or None if every slot is taken.
     pub fn register(
         &'static self,
@@ -352,8 +211,7 @@ impl Registry {
         env: *mut c_void,
         name: &str,
     ) -> Option<(u64, *mut c_void)> {
-        // The low bit tags a biased hold (`Held`); null is never live.
-        if inst.is_null() || inst.addr() & 1 == 1 {
+        if inst.is_null() {
             return None;
         }
         let start = self.cursor.load(Relaxed);
@@ -371,157 +229,12 @@ impl Registry {
             for (j, b) in slot.name.iter().enumerate() {
                 b.store(if j < NAME - 1 { bytes.get(j).copied().unwrap_or(0) } else { 0 }, Relaxed);
             }
-            slot.ptr.store(inst, Relaxed);
             slot.state.store(LIVE, Release);
             slot.inst.store(inst, Release);
             self.cursor.store(i + 1, Relaxed);
             return Some((id, std::ptr::without_provenance_mut((slot as *const Slot).expose_provenance())));
         }
         None
-    }
-}
-
-/// The calling thread, as a number that is never 0 and differs between
-/// live threads: the thread pointer where it is one instruction away (a
-/// thread that has ended may leave its number to a new one, which then
-/// inherits a bias: harmless, as the old thread makes no more calls).
-#[inline(always)]
-pub fn thread_key() -> usize {
-    #[cfg(all(target_arch = "x86_64", target_os = "linux"))]
-    {
-        let k: usize;
-        // SAFETY: the x86-64 ELF TLS ABI keeps the thread control block's
-        // own address in its first word, at %fs:0.
-        unsafe {
-            std::arch::asm!("mov {}, qword ptr fs:[0]", out(reg) k, options(nostack, readonly, preserves_flags, pure))
-        };
-        k
-    }
-    #[cfg(all(target_arch = "x86_64", target_os = "windows"))]
-    {
-        let k: usize;
-        // SAFETY: on Windows x64 %gs:0x30 holds the thread environment block's own address.
-        unsafe {
-            std::arch::asm!("mov {}, qword ptr gs:[0x30]", out(reg) k, options(nostack, readonly, preserves_flags, pure))
-        };
-        k
-    }
-    #[cfg(all(target_arch = "aarch64", target_os = "linux"))]
-    {
-        let k: usize;
-        // SAFETY: reads the thread pointer register, which the C library sets per thread.
-        unsafe { std::arch::asm!("mrs {}, tpidr_el0", out(reg) k, options(nomem, nostack, preserves_flags, pure)) };
-        k
-    }
-    #[cfg(not(any(
-        all(target_arch = "x86_64", any(target_os = "linux", target_os = "windows")),
-        all(target_arch = "aarch64", target_os = "linux")
-    )))]
-    {
-        thread_local!(static KEY: u8 = const { 0 });
-        KEY.with(|k| k as *const u8 as usize)
-    }
-}
-
-/// The process-wide memory barrier that revokes a bias: when it returns,
-/// every store another thread made before it is visible here, and every
-/// load another thread makes after it sees the stores made here before it.
-pub mod barrier {
-    #[cfg(target_os = "linux")]
-    mod sys {
-        use std::sync::atomic::AtomicU8;
-
-        const PRIVATE_EXPEDITED: libc::c_long = 1 << 3;
-        const REGISTER_PRIVATE_EXPEDITED: libc::c_long = 1 << 4;
-        /// Registered ([`super::asked_once`]).
-        static STATE: AtomicU8 = AtomicU8::new(0);
-
-        pub fn available() -> bool {
-            // SAFETY: membarrier takes two integers and touches no memory of ours.
-            super::asked_once(
-                &STATE,
-                || unsafe { libc::syscall(libc::SYS_membarrier, REGISTER_PRIVATE_EXPEDITED, 0) } == 0,
-            )
-        }
-
-        pub fn heavy() {
-            // Registered before any slot was biased (`available`), so this
-            // cannot fail with EPERM; EINTR is not among its errors.
-            // SAFETY: as above.
-            unsafe { libc::syscall(libc::SYS_membarrier, PRIVATE_EXPEDITED, 0) };
-        }
-    }
-
-    #[cfg(target_os = "windows")]
-    mod sys {
-        use std::ffi::c_void;
-        use std::sync::atomic::AtomicU8;
-
-        #[link(name = "kernel32")]
-        unsafe extern "system" {
-            fn FlushProcessWriteBuffers();
-            fn GetModuleHandleA(name: *const u8) -> *mut c_void;
-            fn GetProcAddress(module: *mut c_void, name: *const u8) -> *mut c_void;
-        }
-
-        /// A real barrier, not Wine's ([`super::asked_once`]).
-        static STATE: AtomicU8 = AtomicU8::new(0);
-
-        /// Windows' barrier is an IPI to every processor running a thread of
-        /// the process. Wine's (8.0) returns without one, so under Wine
-        /// (its ntdll exports `wine_get_version`) no slot is biased.
-        pub fn available() -> bool {
-            super::asked_once(&STATE, || {
-                // SAFETY: NUL-terminated names; a null module is not looked into.
-                let wine = unsafe {
-                    let ntdll = GetModuleHandleA(c"ntdll.dll".as_ptr().cast());
-                    !ntdll.is_null() && !GetProcAddress(ntdll, c"wine_get_version".as_ptr().cast()).is_null()
-                };
-                !wine
-            })
-        }
-
-        pub fn heavy() {
-            // SAFETY: no arguments, no memory of ours.
-            unsafe { FlushProcessWriteBuffers() }
-        }
-    }
-
-    #[cfg(not(any(target_os = "linux", target_os = "windows")))]
-    mod sys {
-        pub fn available() -> bool {
-            false
-        }
-
-        pub fn heavy() {}
-    }
-
-    /// `ask()`, remembered in `state` (0: not asked yet, 1: yes, 2: no).
-    #[cfg(any(target_os = "linux", target_os = "windows"))]
-    fn asked_once(state: &std::sync::atomic::AtomicU8, ask: impl FnOnce() -> bool) -> bool {
-        use std::sync::atomic::Ordering::*;
-        match state.load(Acquire) {
-            1 => true,
-            2 => false,
-            _ => {
-                let yes = ask();
-                state.store(if yes { 1 } else { 2 }, Release);
-                yes
-            }
-        }
-    }
-
-    /// Whether this process can run the barrier (asked of the kernel once).
-    pub fn available() -> bool {
-        sys::available()
-    }
-
-    /// Run the barrier (only after [`available`] said yes).
-    pub fn heavy() {
-        use std::sync::atomic::{Ordering::SeqCst, fence};
-        fence(SeqCst);
-        sys::heavy();
-        fence(SeqCst);
     }
 }
 
@@ -789,6 +502,27 @@ impl<M: Model, T> ModelStates<M, T> {
         }
     }
 
+    /// FreeFMUstate with the master's `s`: the live state `*s` freed and
+    /// `*s` set to NULL (NULL: nothing to do); `Ok(None)`. A live state
+    /// passed itself instead of its address (fmusim 0.0.39 does) is freed
+    /// too: `Ok(Some(warning))`, the warning naming the mistake. A state
+    /// freed before is refused either way.
+    ///
+    /// # Safety
+    /// As for [`ModelStates::place`].
+    pub unsafe fn free_at(&self, s: *mut *mut c_void) -> Result<Option<String>, String> {
+        // SAFETY: every state of M is a T; the handle is a key, never read.
+        if is_token(s as usize) && unsafe { self.states.lock().remove::<T>(s.cast(), Self::TAG) }.is_some() {
+            let w = self.words;
+            return Ok(Some(format!(
+                "{}* {s:p} is a live FMU state itself, not the address of an {} variable: freed (the master cannot set its copy to NULL)",
+                w.handle, w.c_type
+            )));
+        }
+        // SAFETY: the caller's contract.
+        self.free(unsafe { self.place(s) }?).map(|()| None)
+    }
+
     /// Free every state of instance `owner` (FreeInstance); how many.
     pub fn free_all(&self, owner: u64) -> usize {
         // SAFETY: an instance of M owns states of M only, all of type T.
@@ -844,14 +578,13 @@ mod tests {
     }
 
     /// Enter from another thread, run `inside` with the call held, release.
-    fn from_another_thread(slot: &'static Slot, inside: impl FnOnce() + Send) -> Result<bool, Refusal> {
+    fn from_another_thread(slot: &'static Slot, inside: impl FnOnce() + Send) -> Result<(), Refusal> {
         std::thread::scope(|s| {
             s.spawn(|| {
                 let held = slot.try_enter()?;
-                let biased = held.is_biased();
                 inside();
                 slot.release(held);
-                Ok(biased)
+                Ok(())
             })
             .join()
             .unwrap()
@@ -859,68 +592,24 @@ mod tests {
     }
 
     #[test]
-    fn the_thread_of_the_last_swapped_call_enters_without_the_swap() {
-        assert!(!cfg!(target_os = "linux") || barrier::available(), "membarrier refused: no slot is ever biased");
-        let (slot, p) = live_slot("bias");
-        let first = slot.try_enter().unwrap();
-        assert!(!first.is_biased(), "a new slot is biased to no thread");
-        slot.release(first);
-        let second = slot.try_enter().unwrap();
-        assert_eq!(second.is_biased(), barrier::available());
-        assert_eq!(second.ptr(), p);
+    fn a_held_instance_is_refused_to_this_thread_and_any_other() {
+        let (slot, p) = live_slot("held");
+        let held = slot.try_enter().unwrap();
+        assert_eq!(held.ptr(), p);
         // A callback of this call re-entering the instance is refused.
         assert_eq!(slot.try_enter().err(), Some(Refusal::InUse));
-        // So is another thread, which revokes the bias on the way.
+        // So is another thread.
         assert_eq!(from_another_thread(slot, || {}), Err(Refusal::InUse));
-        slot.release(second);
-        // Now the other thread gets it (swapped), and the bias moves to it.
-        assert_eq!(from_another_thread(slot, || {}), Ok(false));
-        let revoked = u8::from(barrier::available());
-        assert_eq!(slot.moves.load(Relaxed), revoked, "one revocation (the refused call's), if biased");
+        slot.release(held);
+        // Now the other thread gets it, and while it holds it this one is refused.
+        assert_eq!(from_another_thread(slot, || assert_eq!(slot.try_enter().err(), Some(Refusal::InUse))), Ok(()));
         free(slot);
     }
 
     #[test]
-    fn a_bias_moves_a_bounded_number_of_times() {
-        let (slot, _) = live_slot("moves");
-        // This thread and a second one, alive throughout, take turns.
-        let (to_other, jobs) = std::sync::mpsc::channel::<()>();
-        let (done, results) = std::sync::mpsc::channel();
-        std::thread::scope(|s| {
-            s.spawn(move || {
-                for () in jobs {
-                    let held = slot.try_enter().unwrap();
-                    let biased = held.is_biased();
-                    slot.release(held);
-                    done.send(biased).unwrap();
-                }
-            });
-            let other = || {
-                to_other.send(()).unwrap();
-                results.recv().unwrap()
-            };
-            let here = || {
-                let held = slot.try_enter().unwrap();
-                let biased = held.is_biased();
-                slot.release(held);
-                biased
-            };
-            let on = barrier::available();
-            assert_eq!((here(), here()), (false, on), "biased to this thread after its first call");
-            assert_eq!((other(), other()), (false, on), "moved to the other thread (1 move)");
-            assert_eq!((here(), here()), (false, false), "a second move spends the budget of {MOVES}");
-            assert_eq!((other(), here(), other()), (false, false, false), "the swap is the one entry now");
-            drop(to_other);
-        });
-        free(slot);
-    }
-
-    #[test]
-    fn an_instance_freed_from_its_biased_thread_is_gone() {
+    fn an_instance_freed_is_unknown_to_every_thread() {
         let (slot, p) = live_slot("free");
-        slot.release(slot.try_enter().unwrap());
         let held = slot.try_enter().unwrap();
-        assert_eq!(held.is_biased(), barrier::available());
         assert_eq!(slot.unregister(held), p);
         assert_eq!(slot.try_enter().err(), Some(Refusal::Unknown));
         assert_eq!(from_another_thread(slot, || {}).err(), Some(Refusal::Unknown));
@@ -929,44 +618,47 @@ mod tests {
     }
 
     /// Two threads hammer one instance for a while with a non-atomic
-    /// read-modify-write inside each held call, the bias moving between them
-    /// (its budget reset): a lost update means two calls held it at once.
+    /// read-modify-write inside each held call: a lost update means two
+    /// calls held it at once.
     #[test]
     fn two_threads_never_hold_one_instance_at_once() {
         let (slot, p) = live_slot("race");
         let counter = p as usize;
-        let (entered, biased) = (AtomicU64::new(0), AtomicU64::new(0));
+        let entered = AtomicU64::new(0);
+        // Each thread's entries: both run until each has entered often (at
+        // least 150 ms, at most 20 s), so a loaded machine that deschedules
+        // one thread for a while does not end the race before it took part.
+        let counts = [AtomicU64::new(0), AtomicU64::new(0)];
         let start = std::sync::Barrier::new(2);
         let per_thread: Vec<u64> = std::thread::scope(|s| {
             let threads: Vec<_> = (0..2)
-                .map(|_| {
-                    s.spawn(|| {
+                .map(|i| {
+                    let (entered, counts, start) = (&entered, &counts, &start);
+                    s.spawn(move || {
                         let mut mine = 0;
                         start.wait();
                         let t0 = std::time::Instant::now();
-                        let mut k = 0u64;
-                        while t0.elapsed() < std::time::Duration::from_millis(150) {
-                            k += 1;
-                            if k % 16 == 0 {
-                                slot.moves.store(0, Relaxed);
-                            }
+                        let racing = || {
+                            let dt = t0.elapsed();
+                            dt < std::time::Duration::from_millis(150)
+                                || (counts.iter().any(|c| c.load(Relaxed) <= 100)
+                                    && dt < std::time::Duration::from_secs(20))
+                        };
+                        while racing() {
                             let Ok(held) = slot.try_enter() else { continue };
                             let c = std::ptr::with_exposed_provenance_mut::<u64>(counter);
                             // SAFETY: the held instance is this call's alone (what is tested).
                             unsafe {
                                 let n = c.read_volatile();
-                                // A window for the other thread to enter, if it could
-                                // (arithmetic: a PAUSE loop makes the VM deschedule).
-                                let mut w = 0u64;
-                                for i in 0..300 {
-                                    w = std::hint::black_box(w.wrapping_add(i));
+                                // A window for the other thread to enter, if it could.
+                                for _ in 0..300 {
+                                    std::hint::spin_loop();
                                 }
-                                std::hint::black_box(w);
                                 c.write_volatile(n + 1);
                             }
                             mine += 1;
                             entered.fetch_add(1, Relaxed);
-                            biased.fetch_add(u64::from(held.is_biased()), Relaxed);
+                            counts[i].fetch_add(1, Relaxed);
                             slot.release(held);
                         }
                         mine
@@ -981,9 +673,6 @@ mod tests {
         slot.release(held);
         assert_eq!(count, entered.load(Relaxed), "two calls held the instance at once");
         assert!(per_thread.iter().all(|n| *n > 100), "a thread barely entered: {per_thread:?}");
-        if barrier::available() {
-            assert!(biased.load(Relaxed) > 100, "the biased entry was barely taken: {}", biased.load(Relaxed));
-        }
         free(slot);
     }
 

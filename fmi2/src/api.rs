@@ -2,9 +2,7 @@
 //! arguments into safe values and runs inside [`guarded`].
 
 use super::fmu_state::{self, FmuState};
-use super::guard::{
-    array_in, array_out, arrays_ok, guarded, guarded_biased, guarded_fast, slice_in, slice_out, str_arg, write_out,
-};
+use super::guard::{guarded, slice_in, slice_out, str_arg, write_out};
 use super::instance::Instance;
 use super::logger::Logger;
 use super::registry::{self, Refusal, Registered, SlotExt};
@@ -196,119 +194,29 @@ pub unsafe fn reset<M: Registered>(c: fmi2Component) -> fmi2Status {
     unsafe { guarded::<M>(c, "fmi2Reset", state::ANY_BUT_FATAL, |i| i.reset().and(OK)) }
 }
 
-/// A fast path's read of `n` values into `v` by `read` (None: declined, or
-/// an array NULL).
-///
-/// # Safety
-/// `vr` and `v` must hold `n` elements.
-#[inline(always)]
-unsafe fn reads(
-    vr: *const u32,
-    n: usize,
-    v: *mut f64,
-    read: impl FnOnce(&[u32], &mut [f64]) -> bool,
-) -> Option<fmi2Status> {
-    if !arrays_ok(vr, v, n) {
-        return None;
-    }
-    // SAFETY: not null (checked); the caller's contract.
-    let (vr, v) = unsafe { (array_in(vr, n), array_out(v, n)) };
-    read(vr, v).then_some(fmi2Status::fmi2OK)
-}
-
-/// The model's fast path of setting inputs (None: declined, or an array NULL).
-///
-/// # Safety
-/// `vr` and `v` must hold `n` elements.
-#[inline(always)]
-unsafe fn inputs_set<M: Registered>(
-    inst: &mut Instance<M>,
-    vr: *const u32,
-    n: usize,
-    v: *const f64,
-) -> Option<fmi2Status> {
-    if !arrays_ok(vr, v, n) {
-        return None;
-    }
-    // SAFETY: not null (checked); the caller's contract.
-    let (vr, v) = unsafe { (array_in(vr, n), array_in(v, n)) };
-    inst.model.set_inputs(vr, v).then_some(fmi2Status::fmi2OK)
-}
-
 /// fmi2GetReal.
 ///
 /// # Safety
 /// See [`guarded`]; `vr` and `v` must hold `n` elements.
 pub unsafe fn get_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
-    // Outputs, read after every step (one call per value by many masters):
-    // on the instance's own thread the values as they are, with no frame;
-    // else, out of line, the model's read, then the full path for the
-    // reason of a refusal.
-    // SAFETY: per the contract, the arrays hold n elements.
-    let current = move |inst: &mut Instance<M>| unsafe { reads(vr, n, v, |vr, v| inst.model.read_current(vr, v)) };
-    // SAFETY: the caller's contract.
-    match unsafe { guarded_biased::<M>(c, "fmi2GetReal", state::GET, current) } {
-        Some(status) => status,
-        None => unsafe { get_real_computed::<M>(c, vr, n, v) },
+    unsafe {
+        guarded::<M>(c, "fmi2GetReal", state::GET, |inst| {
+            inst.get_real(slice_in(vr, n, "vr[]")?, slice_out(v, n, "value[]")?)?;
+            OK
+        })
     }
 }
 
-/// [`get_real`] from any thread, of values the model may compute first.
-///
-/// # Safety
-/// As for [`get_real`].
-#[inline(never)]
-unsafe fn get_real_computed<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
-    // SAFETY: per the contract, the arrays hold n elements.
-    let fast = move |inst: &mut Instance<M>| unsafe {
-        reads(vr, n, v, |vr, v| inst.model.read_current(vr, v) || inst.model.get_reals(vr, v).is_ok())
-    };
-    // SAFETY: the caller's contract.
-    match unsafe { guarded_fast::<M>(c, "fmi2GetReal", state::GET, fast) } {
-        Some(status) => status,
-        None => unsafe {
-            guarded::<M>(c, "fmi2GetReal", state::GET, |inst| {
-                inst.get_real(slice_in(vr, n, "vr[]")?, slice_out(v, n, "value[]")?)?;
-                OK
-            })
-        },
-    }
-}
-
-/// fmi2SetReal.
+/// fmi2SetReal: every value checked before any is applied.
 ///
 /// # Safety
 /// See [`guarded`]; `vr` and `v` must hold `n` elements.
 pub unsafe fn set_real<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status {
-    // Inputs, set before every step: on the instance's own thread the
-    // model's fast path, with no frame; else, out of line, the same from any
-    // thread, then the full path.
-    // SAFETY: per the contract, the arrays hold n elements.
-    let fast = move |inst: &mut Instance<M>| unsafe { inputs_set(inst, vr, n, v) };
-    // SAFETY: the caller's contract.
-    match unsafe { guarded_biased::<M>(c, "fmi2SetReal", state::SET_REAL, fast) } {
-        Some(status) => status,
-        None => unsafe { set_real_checked::<M>(c, vr, n, v) },
-    }
-}
-
-/// [`set_real`] through every check.
-///
-/// # Safety
-/// As for [`set_real`].
-#[inline(never)]
-unsafe fn set_real_checked<M: Registered>(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status {
-    // SAFETY: per the contract, the arrays hold n elements.
-    let fast = move |inst: &mut Instance<M>| unsafe { inputs_set(inst, vr, n, v) };
-    // SAFETY: the caller's contract.
-    match unsafe { guarded_fast::<M>(c, "fmi2SetReal", state::SET_REAL, fast) } {
-        Some(status) => status,
-        None => unsafe {
-            guarded::<M>(c, "fmi2SetReal", state::SET_REAL, |inst| {
-                inst.set_real(slice_in(vr, n, "vr[]")?, slice_in(v, n, "value[]")?)?;
-                OK
-            })
-        },
+    unsafe {
+        guarded::<M>(c, "fmi2SetReal", state::SET_REAL, |inst| {
+            inst.set_real(slice_in(vr, n, "vr[]")?, slice_in(v, n, "value[]")?)?;
+            OK
+        })
     }
 }
 
@@ -468,15 +376,19 @@ pub unsafe fn set_fmu_state<M: Registered>(c: fmi2Component, s: fmi2FMUstate) ->
 }
 
 /// fmi2FreeFMUstate (`*s` NULL is allowed and does nothing): a live state
-/// of any instance of this FMU.
+/// of any instance of this FMU. The live state passed itself instead of its
+/// address (fmusim 0.0.39) is freed with fmi2Warning.
 ///
 /// # Safety
 /// See [`guarded`] and [`get_fmu_state`].
 pub unsafe fn free_fmu_state<M: Registered>(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
-        guarded::<M>(c, "fmi2FreeFMUstate", state::ANY_BUT_FATAL, |_| {
-            registry::states::<M>().free(registry::states::<M>().place(s)?)?;
-            OK
+        guarded::<M>(c, "fmi2FreeFMUstate", state::ANY_BUT_FATAL, |inst| match registry::states::<M>().free_at(s)? {
+            None => OK,
+            Some(warning) => {
+                inst.logger.log(fmi2Status::fmi2Warning, &format!("fmi2FreeFMUstate: {warning}"));
+                Ok(fmi2Status::fmi2Warning)
+            }
         })
     }
 }
@@ -786,7 +698,8 @@ pub unsafe fn enter_continuous_time_mode<M: Registered>(c: fmi2Component) -> fmi
     }
 }
 
-/// fmi2CompletedIntegratorStep (ME): never asks for an event or to stop.
+/// fmi2CompletedIntegratorStep (ME): asks for event mode when the model
+/// finds a state event the master did not locate; never asks to stop.
 ///
 /// # Safety
 /// See [`guarded`]; the out-pointers must be writable.
@@ -805,8 +718,12 @@ pub unsafe fn completed_integrator_step<M: Registered>(
             if terminate.is_null() {
                 return Err("terminateSimulation* is NULL".into());
             }
-            inst.model.completed_integrator_step();
-            write_out(enter_event_mode, FMI2_FALSE, "enterEventMode*")?;
+            let event = inst.model.completed_integrator_step();
+            if let Some(why) = &event {
+                inst.logger
+                    .log(fmi2Status::fmi2OK, &format!("fmi2CompletedIntegratorStep: {why}: enterEventMode = true"));
+            }
+            write_out(enter_event_mode, if event.is_some() { FMI2_TRUE } else { FMI2_FALSE }, "enterEventMode*")?;
             write_out(terminate, FMI2_FALSE, "terminateSimulation*")?;
             OK
         })

@@ -279,10 +279,7 @@ impl<M: Model> Instance<M> {
     /// stopTime and returns fmi2Discard: fmi2LastSuccessfulTime is then
     /// stopTime and fmi2Terminated is true, so the master ends cleanly there.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<fmi2Status, String> {
-        // Two comparisons (NaN fails both): finite and > 0. (Against MAX,
-        // not INFINITY: LLVM turns `< INFINITY` into a bit test of 15
-        // integer instructions.)
-        if !(h > 0.0 && h <= f64::MAX) {
+        if !(h > 0.0 && h.is_finite()) {
             return Err(format!("communicationStepSize = {h} must be finite and > 0"));
         }
         // The instance adopts the master's t every step, so only rounding of
@@ -291,6 +288,12 @@ impl<M: Model> Instance<M> {
         let on_time = (t - self.time).abs() <= 1e-12 * self.time.abs().max(1.0);
         if !on_time {
             return Err(format!("currentCommunicationPoint = {t} is not the instance's time {}", self.time));
+        }
+        // The time after the step must be a time the instance can go on from.
+        if !(t + h).is_finite() {
+            return Err(format!(
+                "currentCommunicationPoint + communicationStepSize = {t} + {h} overflows: the step must end at a finite time"
+            ));
         }
         // fmpy treats points within 1e-9 relative of stopTime as stopTime.
         if let Some(stop) = self.stop_time.filter(|stop| t + h > stop + 1e-9 * stop.abs().max(1.0)) {
@@ -302,10 +305,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// The step that would pass stopTime: taken up to stopTime (if that is
-    /// ahead), then fmi2Discard. Out of line, off the path of every other
-    /// step.
-    #[cold]
-    #[inline(never)]
+    /// ahead), then fmi2Discard.
     fn step_to_stop(&mut self, t: f64, h: f64, stop: f64) -> Result<fmi2Status, String> {
         if stop - t > 0.0 {
             self.model.do_step(t, stop - t, &self.logger)?;

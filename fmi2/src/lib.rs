@@ -1,7 +1,7 @@
 //! The FMI 2.0 layer: C types, the instance with its state machines, and the
 //! exported functions. It is generic over [`Model`] (the `fmu-model` crate),
 //! so every model gets the same guarded exports through [`export_fmi2!`];
-//! `fmi2-build` generates each model's variable table from its
+//! `fmu-build` generates each model's variable table from its
 //! modelDescription.xml.
 //!
 //! Every C function is one line of the table in [`export_fmi2!`], delegating

@@ -36,7 +36,6 @@ macro_rules! fmi2_registry {
 
 /// The slot that `c` names among the instances of `M`, by address
 /// arithmetic only (nothing of `c` is read).
-#[inline(always)]
 pub fn slot_of<M: Registered>(c: fmi2Component) -> Option<&'static Slot> {
     M::registry().slot_of(c)
 }
@@ -45,8 +44,6 @@ pub fn slot_of<M: Registered>(c: fmi2Component) -> Option<&'static Slot> {
 pub trait SlotExt {
     /// Take the instance for one call, or the reason why not (nothing logged: see [`refused`]).
     fn try_hold<M: Model>(&'static self) -> Result<Held, Refusal>;
-    /// Take the instance on the thread the slot is biased to, without a call; else None.
-    fn try_hold_biased<M: Model>(&'static self) -> Option<Held>;
     /// The instance of the slot, for the duration of a call that holds it.
     ///
     /// # Safety
@@ -59,24 +56,15 @@ pub trait SlotExt {
 }
 
 impl SlotExt for Slot {
-    #[inline(always)]
     fn try_hold<M: Model>(&'static self) -> Result<Held, Refusal> {
         self.try_enter()
     }
 
-    #[inline(always)]
-    fn try_hold_biased<M: Model>(&'static self) -> Option<Held> {
-        self.try_enter_biased()
-    }
-
-    #[inline(always)]
     unsafe fn instance<'a, M: Model>(&self, held: &Held) -> &'a mut Instance<M> {
         // SAFETY: taken out of the slot by this call; the slot is in M's registry (`slot_of::<M>`).
         unsafe { &mut *held.ptr().cast::<Instance<M>>() }
     }
 
-    #[cold]
-    #[inline(never)]
     fn log_in_use(&self, func: &str) {
         let (logger, env) = self.logger();
         // SAFETY: stored from the master's fmi2CallbackLogger at instantiation (0 is None).
@@ -93,8 +81,6 @@ impl SlotExt for Slot {
 
 /// A call refused before it could hold its instance: fmi2Error, logged
 /// (through the slot's logger) if the instance is in use.
-#[cold]
-#[inline(never)]
 pub fn refused(slot: &Slot, func: &str, refusal: Refusal) -> fmi2Status {
     if refusal == Refusal::InUse {
         slot.log_in_use(func);

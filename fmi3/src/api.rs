@@ -324,8 +324,7 @@ pub unsafe fn get_float64<M: Registered>(
     }
 }
 
-/// fmi3SetFloat64: the model's fast path for lists of inputs, else every
-/// value checked before any is applied.
+/// fmi3SetFloat64: every value checked before any is applied.
 ///
 /// # Safety
 /// See [`guarded`]; `vr` must hold `n_vr` and `v` `n_v` elements.
@@ -339,10 +338,7 @@ pub unsafe fn set_float64<M: Registered>(
     unsafe {
         guarded::<M>(c, "fmi3SetFloat64", state::SET_FLOAT, |inst| {
             check_counts(n_vr, n_v)?;
-            let (vr, v) = (slice_in(vr, n_vr, "valueReferences[]")?, slice_in(v, n_v, "values[]")?);
-            if !inst.model.set_inputs(vr, v) {
-                inst.set_float64(vr, v)?;
-            }
+            inst.set_float64(slice_in(vr, n_vr, "valueReferences[]")?, slice_in(v, n_v, "values[]")?)?;
             OK
         })
     }
@@ -584,15 +580,19 @@ pub unsafe fn set_fmu_state<M: Registered>(c: fmi3Instance, s: fmi3FMUState) -> 
 }
 
 /// fmi3FreeFMUState (`*s` NULL is allowed and does nothing): a live state
-/// of any instance of this FMU.
+/// of any instance of this FMU. The live state passed itself instead of its
+/// address (fmusim 0.0.39) is freed with fmi3Warning.
 ///
 /// # Safety
 /// See [`guarded`] and [`get_fmu_state`].
 pub unsafe fn free_fmu_state<M: Registered>(c: fmi3Instance, s: *mut fmi3FMUState) -> fmi3Status {
     unsafe {
-        guarded::<M>(c, "fmi3FreeFMUState", state::ANY_BUT_FATAL, |_| {
-            registry::states::<M>().free(registry::states::<M>().place(s)?)?;
-            OK
+        guarded::<M>(c, "fmi3FreeFMUState", state::ANY_BUT_FATAL, |inst| match registry::states::<M>().free_at(s)? {
+            None => OK,
+            Some(warning) => {
+                inst.logger.log(fmi3Status::fmi3Warning, &format!("fmi3FreeFMUState: {warning}"));
+                Ok(fmi3Status::fmi3Warning)
+            }
         })
     }
 }
@@ -821,8 +821,8 @@ pub unsafe fn enter_step_mode<M: Registered>(c: fmi3Instance) -> fmi3Status {
     }
 }
 
-/// fmi3CompletedIntegratorStep (ME): never asks for an event or to stop
-/// (the event indicators announce every state event).
+/// fmi3CompletedIntegratorStep (ME): asks for Event Mode when the model
+/// finds a state event the importer did not locate; never asks to stop.
 ///
 /// # Safety
 /// See [`guarded`]; the out-pointers must be writable.
@@ -841,8 +841,12 @@ pub unsafe fn completed_integrator_step<M: Registered>(
             if terminate.is_null() {
                 return Err("terminateSimulation* is NULL".into());
             }
-            inst.model.completed_integrator_step();
-            *enter_event_mode = FMI3_FALSE;
+            let event = inst.model.completed_integrator_step();
+            if let Some(why) = &event {
+                inst.logger
+                    .log(fmi3Status::fmi3OK, &format!("fmi3CompletedIntegratorStep: {why}: enterEventMode = true"));
+            }
+            *enter_event_mode = boolean(event.is_some());
             *terminate = FMI3_FALSE;
             OK
         })

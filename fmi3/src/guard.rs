@@ -35,50 +35,30 @@ pub unsafe fn guarded<M: Registered>(
         Err(refusal) => return registry::refused(slot, func, refusal),
     };
     // SAFETY: held by this call; the reference ends before the release.
-    let status = run(unsafe { slot.instance::<M>(&held) }, func, allowed, body);
+    let inst = unsafe { slot.instance::<M>(&held) };
+    let status = if allowed.kind().is_some_and(|k| k != inst.kind) || !allowed.contains(inst.state) {
+        not_allowed(inst, func, allowed)
+    } else {
+        // The body's error becomes a status inside: a plain status leaves catch_unwind.
+        let run = catch_unwind(AssertUnwindSafe(|| match body(&mut *inst) {
+            Ok(status) => status,
+            Err(reason) => fail(inst, fmi3Status::fmi3Error, &format!("{func}: {reason}")),
+        }));
+        run.unwrap_or_else(|panic| panicked(inst, func, panic.as_ref()))
+    };
     slot.release(held);
     status
 }
 
-/// [`guarded`] on the held instance.
-#[inline(always)]
-fn run<M: Registered>(
-    inst: &mut Instance<M>,
-    func: &'static str,
-    allowed: Allowed,
-    body: impl FnOnce(&mut Instance<M>) -> Result<fmi3Status, String>,
-) -> fmi3Status {
-    if let Some(kind) = allowed.kind().filter(|k| *k != inst.kind) {
-        let reason = format!("{func}: only for {kind} instances; this one is {}", inst.kind);
-        return fail(inst, fmi3Status::fmi3Error, &reason);
-    }
-    if !allowed.contains(inst.state) {
-        return wrong_state(inst, func);
-    }
-    // A plain status out of catch_unwind, as in the FMI 2.0 guard (a Result
-    // there comes back through memory, read wider than it was written).
-    let result = catch_unwind(AssertUnwindSafe(|| match body(&mut *inst) {
-        Ok(status) => status,
-        Err(reason) => refused(inst, func, &reason),
-    }));
-    result.unwrap_or_else(|panic| panicked(inst, func, panic.as_ref()))
-}
-
-#[cold]
-#[inline(never)]
-fn refused<M>(inst: &mut Instance<M>, func: &str, reason: &str) -> fmi3Status {
-    fail(inst, fmi3Status::fmi3Error, &format!("{func}: {reason}"))
-}
-
-#[cold]
-#[inline(never)]
-fn wrong_state<M>(inst: &mut Instance<M>, func: &str) -> fmi3Status {
-    let reason = format!("{func}: not allowed in state {}", inst.state);
+/// A call the instance's kind or state does not allow: refused, logged.
+fn not_allowed<M>(inst: &mut Instance<M>, func: &str, allowed: Allowed) -> fmi3Status {
+    let reason = match allowed.kind().filter(|k| *k != inst.kind) {
+        Some(kind) => format!("{func}: only for {kind} instances; this one is {}", inst.kind),
+        None => format!("{func}: not allowed in state {}", inst.state),
+    };
     fail(inst, fmi3Status::fmi3Error, &reason)
 }
 
-#[cold]
-#[inline(never)]
 fn panicked<M>(inst: &mut Instance<M>, func: &str, panic: &(dyn std::any::Any + Send)) -> fmi3Status {
     let what = panic
         .downcast_ref::<&str>()
@@ -90,8 +70,6 @@ fn panicked<M>(inst: &mut Instance<M>, func: &str, panic: &(dyn std::any::Any + 
 
 /// Log `reason` and move to the state that `status` implies: Terminated
 /// after fmi3Error (FMI 3.0 section 2.3.1), Fatal after fmi3Fatal.
-#[cold]
-#[inline(never)]
 pub fn fail<M>(inst: &mut Instance<M>, status: fmi3Status, reason: &str) -> fmi3Status {
     inst.state = match (inst.state, status) {
         (State::Fatal, _) | (_, fmi3Status::fmi3Fatal) => State::Fatal,
@@ -131,8 +109,6 @@ pub unsafe fn slice_out<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a 
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
 }
 
-#[cold]
-#[inline(never)]
 fn bad_array(null: bool, what: &str, n: usize) -> String {
     if null { format!("{what} is NULL but n = {n}") } else { format!("n = {n} is larger than any array") }
 }

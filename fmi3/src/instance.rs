@@ -394,7 +394,7 @@ impl<M: Model> Instance<M> {
     /// for it. A step that would pass a defined stopTime ends at stopTime
     /// with terminateSimulation.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome, String> {
-        if !(h > 0.0 && h <= f64::MAX) {
+        if !(h > 0.0 && h.is_finite()) {
             return Err(format!("communicationStepSize = {h} must be finite and > 0"));
         }
         // The instance adopts the importer's t every step, so only rounding of
@@ -402,6 +402,12 @@ impl<M: Model> Instance<M> {
         let on_time = (t - self.time).abs() <= 1e-12 * self.time.abs().max(1.0);
         if !on_time {
             return Err(format!("currentCommunicationPoint = {t} is not the instance's time {}", self.time));
+        }
+        // The time after the step must be a time the instance can go on from.
+        if !(t + h).is_finite() {
+            return Err(format!(
+                "currentCommunicationPoint + communicationStepSize = {t} + {h} overflows: the step must end at a finite time"
+            ));
         }
         // fmpy treats points within 1e-9 relative of stopTime as stopTime.
         let past_stop = self.stop_time.filter(|stop| t + h > stop + 1e-9 * stop.abs().max(1.0));

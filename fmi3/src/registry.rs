@@ -36,7 +36,6 @@ macro_rules! fmi3_registry {
 
 /// The slot that `c` names among the instances of `M`, by address
 /// arithmetic only (nothing of `c` is read).
-#[inline(always)]
 pub fn slot_of<M: Registered>(c: fmi3Instance) -> Option<&'static Slot> {
     M::registry().slot_of(c)
 }
@@ -57,19 +56,15 @@ pub trait SlotExt {
 }
 
 impl SlotExt for Slot {
-    #[inline(always)]
     fn try_hold<M: Model>(&'static self) -> Result<Held, Refusal> {
         self.try_enter()
     }
 
-    #[inline(always)]
     unsafe fn instance<'a, M: Model>(&self, held: &Held) -> &'a mut Instance<M> {
         // SAFETY: taken out of the slot by this call; the slot is in M's registry (`slot_of::<M>`).
         unsafe { &mut *held.ptr().cast::<Instance<M>>() }
     }
 
-    #[cold]
-    #[inline(never)]
     fn log_in_use(&self, func: &str) {
         let (logger, env) = self.logger();
         // SAFETY: stored from the importer's fmi3LogMessageCallback at instantiation (0 is None).
@@ -84,8 +79,6 @@ impl SlotExt for Slot {
 
 /// A call refused before it could hold its instance: fmi3Error, logged
 /// (through the slot's logger) if the instance is in use.
-#[cold]
-#[inline(never)]
 pub fn refused(slot: &Slot, func: &str, refusal: Refusal) -> fmi3Status {
     if refusal == Refusal::InUse {
         slot.log_in_use(func);

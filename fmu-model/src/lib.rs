@@ -154,36 +154,17 @@ pub trait Model: Sized {
     fn get_real(&mut self, vr: u32) -> Option<f64>;
     /// Read several Reals (`out` as long as `vr`); `Err(vr)` for the first
     /// value reference that is not a Real variable. The default reads them
-    /// one by one; a model may override it with a faster batch.
-    #[inline]
+    /// one by one; a model may override it with a batch.
     fn get_reals(&mut self, vr: &[u32], out: &mut [f64]) -> Result<(), u32> {
         for (v, o) in vr.iter().zip(out.iter_mut()) {
             *o = self.get_real(*v).ok_or(*v)?;
         }
         Ok(())
     }
-    /// The fastest read of Reals, for the outputs read after every step:
-    /// if every value reference has a current value that needs no
-    /// computing, copy them into `out` and return true; otherwise return
-    /// false and [`Model::get_reals`] runs. The layer calls it with no
-    /// frame of its own, so it should call nothing.
-    #[inline(always)]
-    fn read_current(&self, _vr: &[u32], _out: &mut [f64]) -> bool {
-        false
-    }
     /// Check that a Real may be set to `value` now (nothing changes).
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String>;
     /// Set a Real that passed [`Model::check_real`].
     fn set_real(&mut self, vr: u32, value: f64);
-    /// The fast path of setting Reals for the inputs set before every step
-    /// (inputs may be set in every phase): if every value reference is an
-    /// input and every value acceptable, set them all and return true;
-    /// otherwise change nothing and return false, and the checked path runs.
-    #[inline]
-    fn set_inputs(&mut self, _vr: &[u32], _values: &[f64]) -> bool {
-        false
-    }
-
     /// Read an Integer.
     fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
         Err(no_variable::<Self>(vr, "Integer"))
@@ -248,8 +229,13 @@ pub trait Model: Sized {
     fn get_nominals(&self, _out: &mut [f64]) {}
     /// ME: the event indicators.
     fn get_event_indicators(&mut self, _out: &mut [f64]) {}
-    /// ME CompletedIntegratorStep: the master accepted a step.
-    fn completed_integrator_step(&mut self) {}
+    /// ME CompletedIntegratorStep: the master accepted a step. `Some(why)`
+    /// when the model must enter event mode now: an event indicator of the
+    /// current mode is negative and not rising, a state event the master
+    /// did not locate (the layer sets enterEventMode and logs `why`).
+    fn completed_integrator_step(&mut self) -> Option<String> {
+        None
+    }
     /// ME NewDiscreteStates / UpdateDiscreteStates: handle the events at the current time;
     /// returns the time of the next time event, if any.
     fn update_discrete_states(&mut self) -> Option<f64> {
@@ -286,8 +272,6 @@ pub trait Model: Sized {
 }
 
 /// The message for a value reference that is not a variable of type `ty`.
-#[cold]
-#[inline(never)]
 pub fn no_variable<M: Model>(vr: u32, ty: &str) -> String {
     match M::describe_vr(vr) {
         Some((name, actual)) => format!("value reference {vr} is '{name}' of type {actual}, not {ty}"),

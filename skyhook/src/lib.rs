@@ -1,7 +1,8 @@
 //! Skyhook: the ideal skyhook damper law for an active suspension, as a
-//! plain Rust controller ([`Skyhook`]) and as an FMI 2.0 Co-Simulation FMU
-//! built on the workspace's `fmi2` layer (same guarded exports, state
-//! machine and build-time table from `modelDescription.xml` as QuarterCar).
+//! plain Rust controller ([`Skyhook`]) and as FMI 2.0 and FMI 3.0
+//! Co-Simulation FMUs built on the workspace's FMI layers (same guarded
+//! exports, state machines and build-time table from `modelDescription.xml`
+//! as QuarterCar).
 //!
 //! The law: F_A = −c_sky·v_A, a damper to an inertial "sky" that only the
 //! body feels; with `F_max` > 0 the force is clipped to ±F_max. It is

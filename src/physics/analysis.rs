@@ -143,11 +143,11 @@ impl LinearSystem {
     pub fn continuous_phase(&self, g: Complex<f64>, omega: f64) -> f64 {
         let ev = self.eigenvalues();
         if !ev.iter().all(|l| l.re < 0.0) {
-            return g.arg();
+            return libm::atan2(g.im, g.re);
         }
         let jw = Complex::new(0.0, omega);
         let numerator = ev.iter().fold(g, |acc, l| acc * (jw - l));
-        numerator.arg() - ev.iter().map(|l| (omega - l.im).atan2(-l.re)).sum::<f64>()
+        libm::atan2(numerator.im, numerator.re) - ev.iter().map(|l| libm::atan2(omega - l.im, -l.re)).sum::<f64>()
     }
 }
 
@@ -189,7 +189,7 @@ pub fn modes_of(eigenvalues: &[Complex<f64>]) -> Vec<Mode> {
         .iter()
         .filter(|l| l.im >= 0.0)
         .map(|&lambda| {
-            let omega_n = lambda.norm();
+            let omega_n = libm::hypot(lambda.re, lambda.im);
             Mode { lambda, omega_n, zeta: if omega_n > 0.0 { -lambda.re / omega_n } else { 1.0 } }
         })
         .collect()
@@ -228,16 +228,16 @@ pub fn step_response_1dof(m: f64, d: f64, c: f64, k: f64, t: f64) -> (f64, f64) 
     let disc = sigma * sigma - w0sq;
     if disc < 0.0 {
         let wd = (-disc).sqrt();
-        let e = (-sigma * t).exp();
-        let (s, co) = (wd * t).sin_cos();
+        let e = libm::exp(-sigma * t);
+        let (s, co) = libm::sincos(wd * t);
         (y_ss * (1.0 - e * (co + sigma / wd * s)), y_ss * e * (w0sq / wd) * s)
     } else if disc == 0.0 {
-        let e = (-sigma * t).exp();
+        let e = libm::exp(-sigma * t);
         (y_ss * (1.0 - (1.0 + sigma * t) * e), y_ss * sigma * sigma * t * e)
     } else {
         let r = disc.sqrt();
         let (r1, r2) = (-sigma + r, -sigma - r);
-        let (e1, e2) = ((r1 * t).exp(), (r2 * t).exp());
+        let (e1, e2) = (libm::exp(r1 * t), libm::exp(r2 * t));
         (y_ss * (1.0 + (r2 * e1 - r1 * e2) / (r1 - r2)), y_ss * r1 * r2 * (e1 - e2) / (r1 - r2))
     }
 }
@@ -250,8 +250,8 @@ pub fn ramp_response_1dof(m: f64, d: f64, c: f64, k: f64, t: f64) -> (f64, f64) 
     let sigma = d / (2.0 * m);
     let wd = (c / m - sigma * sigma).sqrt();
     let (a, b) = (g * tau, g * (sigma * tau - 1.0) / wd);
-    let e = (-sigma * t).exp();
-    let (s, co) = (wd * t).sin_cos();
+    let e = libm::exp(-sigma * t);
+    let (s, co) = libm::sincos(wd * t);
     let y = g * (t - tau) + e * (a * co + b * s);
     let v = g + e * ((-sigma * a + wd * b) * co + (-sigma * b - wd * a) * s);
     (y, v)
@@ -295,7 +295,7 @@ pub fn polynomial_roots(coeffs: &[f64]) -> Vec<Complex<f64>> {
             let denom = (0..n).filter(|&j| j != i).fold(Complex::new(1.0, 0.0), |acc, j| acc * (z[i] - z[j]));
             let step = eval(z[i]) / denom;
             z[i] -= step;
-            delta = delta.max(step.norm() / z[i].norm().max(1e-300));
+            delta = delta.max(libm::hypot(step.re, step.im) / libm::hypot(z[i].re, z[i].im).max(1e-300));
         }
         if delta < 1e-15 {
             break;
@@ -457,7 +457,7 @@ pub fn road_step_metrics(p: &Parameters, band: f64, grid_step: f64) -> Result<St
     let max_real_part = ev.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
     let unstable = StepMetricsError::NotAsymptoticallyStable { max_real_part };
     // Re λ within rounding of 0 (an undamped mode) does not decay either.
-    let omega_max = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let omega_max = ev.iter().map(|l| libm::hypot(l.re, l.im)).fold(0.0, f64::max);
     if max_real_part >= -1e-12 * omega_max {
         return Err(unstable);
     }
@@ -629,11 +629,11 @@ pub fn step_metrics_1dof(m: f64, d: f64, c: f64, k: f64, band: f64) -> Option<St
         let wd = disc.sqrt();
         let pi = std::f64::consts::PI;
         let decay = sigma * pi / wd;
-        let os = (-decay).exp();
-        let j = (((1.0 / band).ln() / decay).ceil() - 1.0).max(0.0);
+        let os = libm::exp(-decay);
+        let j = ((libm::log(1.0 / band) / decay).ceil() - 1.0).max(0.0);
         let t_ext = j * pi / wd;
-        let t_zero = (j * pi + pi / 2.0 + (sigma / wd).atan()) / wd;
-        let err = |t: f64| (-sigma * t).exp() * ((wd * t).cos() + sigma / wd * (wd * t).sin());
+        let t_zero = (j * pi + pi / 2.0 + libm::atan(sigma / wd)) / wd;
+        let err = |t: f64| libm::exp(-sigma * t) * (libm::cos(wd * t) + sigma / wd * libm::sin(wd * t));
         let ts = bisect(t_ext, t_zero, &|t| err(t).abs() > band);
         Some(StepMetrics {
             final_value: y_ss,
@@ -677,7 +677,7 @@ mod tests {
         let full = LinearSystem::full(&p);
         assert_eq!(
             (full.a.shape(), full.b.shape(), full.c.shape(), full.d.shape()),
-            ((4, 4), (4, 4), (10, 4), (10, 4))
+            ((NX, NX), (NX, NU), (NY, NX), (NY, NU))
         );
         assert!(
             full.a.iter().zip(ss.a.iter()).all(|(x, y)| x == y) && full.c.iter().zip(ss.c.iter()).all(|(x, y)| x == y)

@@ -116,7 +116,10 @@ impl WkFilter {
             (if r == c { jw } else { Complex::new(0.0, 0.0) }) - Complex::new(self.a[(r, c)], 0.0)
         });
         let x = m.lu().solve(&self.b.map(|v| Complex::new(v, 0.0))).unwrap_or_default();
-        (self.c.map(|v| Complex::new(v, 0.0)) * x)[(0, 0)].norm()
+        {
+            let g = (self.c.map(|v| Complex::new(v, 0.0)) * x)[(0, 0)];
+            libm::hypot(g.re, g.im)
+        }
     }
 }
 
@@ -299,15 +302,87 @@ pub fn flush_states<const N: usize>(states: [f64; N], signal: f64) -> [f64; N] {
     if signal.abs() < NEARLY_ZERO { states.map(flush_subnormal) } else { states }
 }
 
-/// The signals sampled at one communication point.
+/// The signals sampled at one communication point. The first sample is
+/// taken as it is, so it may be non-finite (an input so large that an output
+/// overflows); every later one is finite, as a step that would sample a
+/// non-finite value is refused. Serialized by [`exact_f64`], which keeps
+/// non-finite values.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
     /// Body acceleration \[m/s²\].
+    #[serde(with = "exact_f64")]
     pub a_body: f64,
     /// Suspension travel \[m\].
+    #[serde(with = "exact_f64")]
     pub travel: f64,
     /// Dynamic tyre force \[N\].
+    #[serde(with = "exact_f64")]
     pub tire_force: f64,
+}
+
+/// Every f64 exactly, as serde field codec (`#[serde(with = "exact_f64")]`):
+/// a finite value as a JSON number (exact with serde_json's
+/// `float_roundtrip`), a non-finite one, which JSON has no number for (serde_json
+/// writes `null` and cannot read it back), as the string `"inf"`, `"-inf"`
+/// or `"nan:"` and its 16 hex digits of bits (a NaN's sign and payload kept).
+pub mod exact_f64 {
+    use serde::Serializer;
+    use serde::de::{self, Deserializer, Visitor};
+    use std::fmt;
+
+    /// Write `v`.
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        match *v {
+            v if v.is_finite() => s.serialize_f64(v),
+            f64::INFINITY => s.serialize_str("inf"),
+            f64::NEG_INFINITY => s.serialize_str("-inf"),
+            v => s.serialize_str(&format!("nan:{:016x}", v.to_bits())),
+        }
+    }
+
+    /// Read what [`serialize`] wrote.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        d.deserialize_any(Exact)
+    }
+
+    struct Exact;
+
+    impl Visitor<'_> for Exact {
+        type Value = f64;
+
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a number, \"inf\", \"-inf\" or \"nan:\" and 16 hex digits")
+        }
+
+        fn visit_f64<E: de::Error>(self, v: f64) -> Result<f64, E> {
+            Ok(v)
+        }
+
+        // Integral JSON numbers arrive as integers; all of them are exact f64
+        // when written by `serialize` (which writes `1.0`, not `1`), and the
+        // conversion rounds as the JSON number would otherwise.
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<f64, E> {
+            Ok(v as f64)
+        }
+
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<f64, E> {
+            Ok(v as f64)
+        }
+
+        fn visit_str<E: de::Error>(self, v: &str) -> Result<f64, E> {
+            let nan = |hex: &str| {
+                let bits = u64::from_str_radix(hex, 16).ok().filter(|_| hex.len() == 16)?;
+                Some(f64::from_bits(bits)).filter(|x| x.is_nan())
+            };
+            match v {
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                _ => {
+                    v.strip_prefix("nan:").and_then(nan).ok_or_else(|| E::invalid_value(de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+    }
 }
 
 /// The accumulated metrics: integrals, the Wk filter state and the last sample.
@@ -587,6 +662,48 @@ mod tests {
                 assert!(!m.add(&f, 1e-3, 0.0, Sample::default()), "state {k} = {v}");
                 assert_eq!(data(&m), before, "a refused step changes nothing");
             }
+        }
+    }
+
+    #[test]
+    fn a_sample_serializes_every_f64_exactly() {
+        // Non-finite values (an output that overflowed at initialization),
+        // both NaN signs and a payload, -0.0, subnormals and the extremes.
+        let nan = |bits: u64| f64::from_bits(bits);
+        let values = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            nan(0x7ff8_0000_0000_0000),
+            nan(0xfff8_0000_0000_0000),
+            nan(0x7ff0_0000_dead_beef),
+            -0.0,
+            0.0,
+            5e-324,
+            f64::MAX,
+            -f64::MAX,
+            0.1 + 0.2,
+            1.0,
+            -3.0,
+        ];
+        for v in values {
+            for s in [
+                Sample { a_body: v, travel: 1.5, tire_force: -2.0 },
+                Sample { a_body: 0.25, travel: v, tire_force: 7.0 },
+                Sample { a_body: -1e-3, travel: 0.0, tire_force: v },
+            ] {
+                let json = serde_json::to_string(&s).unwrap();
+                let back: Sample = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{json}: {e}"));
+                let bits = |s: &Sample| [s.a_body, s.travel, s.tire_force].map(f64::to_bits);
+                assert_eq!(bits(&back), bits(&s), "{json}");
+                assert_eq!(serde_json::to_string(&back).unwrap(), json);
+            }
+        }
+        let inf = Sample { a_body: 0.0, travel: 0.0, tire_force: f64::INFINITY };
+        assert_eq!(serde_json::to_string(&inf).unwrap(), r#"{"a_body":0.0,"travel":0.0,"tire_force":"inf"}"#);
+        // What the codec does not write is refused.
+        for bad in ["null", "\"Infinity\"", "\"nan:7ff0000000000000\"", "\"nan:7ff8\"", "\"nan:xyz\"", "true"] {
+            let json = format!(r#"{{"a_body":0.0,"travel":0.0,"tire_force":{bad}}}"#);
+            assert!(serde_json::from_str::<Sample>(&json).is_err(), "{json} accepted");
         }
     }
 

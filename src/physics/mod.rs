@@ -5,6 +5,7 @@ pub mod analysis;
 pub mod metrics;
 pub mod model;
 pub mod params;
+pub mod phasor;
 pub mod road;
 pub mod simulator;
 pub mod solver;
@@ -12,6 +13,7 @@ pub mod spectral;
 
 pub use model::{Input, Mode, NU, NX, NY, Output, State, StateSpace, Stop};
 pub use params::{Flag, Param, ParamError, Parameters, Rule};
+pub use phasor::RoadClock;
 pub use road::{Road, RoadParams, RoadType};
 pub use simulator::Simulator;
 pub use solver::{Discretization, Solver};

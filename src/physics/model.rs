@@ -102,6 +102,9 @@ indices! {
         /// Suspension force on the body, positive up \[N\]: spring, damper,
         /// bump stop and F_A.
         F_B = "F_B",
+        /// Total vertical tyre force, static + dynamic \[N\]: the tyreForce
+        /// row plus the static tyre load, 0 in the air.
+        WHEEL_LOAD = "wheelLoad",
     }
 }
 
@@ -274,6 +277,11 @@ impl StateSpace {
         f[(out::TIRE_FORCE, inp::Y_S)] = d_r;
         gy[out::A_A] = gx[V_A];
         gy[out::A_R] = gx[V_R];
+        c.set_row(out::WHEEL_LOAD, &c.row(out::TIRE_FORCE).clone_owned());
+        d.set_row(out::WHEEL_LOAD, &d.row(out::TIRE_FORCE).clone_owned());
+        f.set_row(out::WHEEL_LOAD, &f.row(out::TIRE_FORCE).clone_owned());
+        // In the air −F_static + F_static: exactly 0.
+        gy[out::WHEEL_LOAD] = gy[out::TIRE_FORCE] + p.static_tire_load();
         // F_B: −c_A (y_A − y_R) − d_A (v_A − v_R) + F_A − c_stop (y_A − y_R ∓ travelLimit).
         let (k, limit) = match preload {
             Some(limit) => (p.c_stop, limit),
@@ -332,6 +340,7 @@ impl StateSpace {
         y[out::SUSPENSION_TRAVEL] = x[st::Y_A] - x[st::Y_R];
         y[out::TIRE_DEFLECTION] = x[st::Y_R] - u[inp::Y_S];
         y[out::TIRE_FORCE] = force + g[out::TIRE_FORCE];
+        y[out::WHEEL_LOAD] = force + g[out::WHEEL_LOAD];
         // F_B's spring and damper act on the travel and its rate (C has ±k on y_A, y_R and ±d on v_A, v_R).
         let f_b =
             c[(out::F_B, st::Y_A)] * (x[st::Y_A] - x[st::Y_R]) + c[(out::F_B, st::V_A)] * (x[st::V_A] - x[st::V_R]);
@@ -453,6 +462,36 @@ mod tests {
         let y = ss.output(&x, &u, &du);
         assert!(close(y[out::F_B], -f_susp + 150.0 - stop), "{}", y[out::F_B]);
         assert!(close(ss.derivative(&x, &u, &du)[3], acc_r + stop / p.m_R));
+    }
+
+    #[test]
+    fn wheel_load_is_the_total_tyre_force_and_zero_in_the_air() {
+        let p = Parameters { d_R: 30.0, tire_lift_off: true, travel_limit: 0.03, ..Parameters::default() };
+        let x = State::new(0.011, -0.23, 0.0037, 0.51);
+        let u = Input::new(0.021, 155.0, 0.0, 0.0);
+        let du = Input::new(0.37, -12.0, 0.0, 0.0);
+        let total = (p.m_A + p.m_R) * p.g;
+        // At equilibrium the static load exactly.
+        assert_eq!(
+            StateSpace::new(&p).output(&State::zeros(), &Input::zeros(), &Input::zeros())[out::WHEEL_LOAD],
+            total
+        );
+        for m in 0..Mode::COUNT {
+            let mode = Mode::from_index(m);
+            let ss = StateSpace::for_mode(&p, mode);
+            let y = ss.output(&x, &u, &du);
+            let dynamic = -p.c_R * (x[st::Y_R] - u[inp::Y_S]) - p.d_R * (x[st::V_R] - du[inp::Y_S]);
+            if mode.contact {
+                assert_eq!(y[out::WHEEL_LOAD], y[out::TIRE_FORCE] + total, "mode {m}");
+                assert!((y[out::WHEEL_LOAD] - (total + dynamic)).abs() <= 1e-12 * total, "mode {m}");
+            } else {
+                assert_eq!(y[out::WHEEL_LOAD].to_bits(), 0.0f64.to_bits(), "mode {m}");
+            }
+            // Its rates are the tyre force's in contact, 0 in the air.
+            let rate = ss.output_rate(&x, &[u, du, Input::zeros()]);
+            let expected = if mode.contact { rate[out::TIRE_FORCE] } else { 0.0 };
+            assert_eq!(rate[out::WHEEL_LOAD], expected, "mode {m}");
+        }
     }
 
     #[test]

@@ -137,6 +137,9 @@ parameters! {
         travel_limit as travelLimit = 0.0, NonNegative;
         /// Bump-stop stiffness \[N/m\].
         c_stop as c_stop = 500000.0, NonNegative;
+        /// Extra static load on the corner \[N\] (payload, downforce): a
+        /// constant downward force on the body, carried to the tyre.
+        F_load as F_load = 0.0, NonNegative;
     }
     flags {
         /// Body held still: the single-mass wheel model the seed analyses.
@@ -246,9 +249,9 @@ impl Parameters {
         self.tire_lift_off || self.travel_limit > 0.0
     }
 
-    /// Static tyre load (m_A + m_R)·g \[N\]: the tyre force at equilibrium.
+    /// Static tyre load (m_A + m_R)·g + F_load \[N\]: the tyre force at equilibrium.
     pub fn static_tire_load(&self) -> f64 {
-        (self.m_A + self.m_R) * self.g
+        (self.m_A + self.m_R) * self.g + self.F_load
     }
 }
 
@@ -284,5 +287,14 @@ mod tests {
             assert_eq!(p.get(param).to_bits(), before.to_bits());
         }
         assert!(p.set(Param::d_A, 0.0).is_ok());
+    }
+
+    #[test]
+    fn the_extra_load_adds_to_the_static_tyre_load() {
+        let p = Parameters { F_load: 1500.0, ..Parameters::default() };
+        assert_eq!(p.static_tire_load(), (317.5 + 45.4) * 9.81 + 1500.0);
+        assert_eq!(Parameters::default().static_tire_load(), (317.5 + 45.4) * 9.81);
+        let mut q = p;
+        assert!(q.set(Param::F_load, -1.0).is_err() && q.F_load == 1500.0);
     }
 }

@@ -95,6 +95,35 @@ impl Default for RoadParams {
     }
 }
 
+/// a·b exactly, as the rounded product and its error (Dekker, without
+/// a fused multiply-add: the same bits on every platform).
+#[inline(always)]
+fn two_product(a: f64, b: f64) -> (f64, f64) {
+    let split = |x: f64| {
+        let c = 134_217_729.0 * x;
+        let hi = c - (c - x);
+        (hi, x - hi)
+    };
+    let p = a * b;
+    let ((ah, al), (bh, bl)) = (split(a), split(b));
+    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+/// sin and cos of ω·t + φ with the argument taken exactly: its rounding
+/// (an ulp of ω·t, 2e-12 rad at ω·t = 1e4) is added back to first order,
+/// so the phase of a fast sinusoid late in a run is as accurate as its
+/// value. Every evaluation of the road sinusoids goes through it.
+#[inline]
+pub fn phase_sin_cos(omega: f64, t: f64, phase: f64) -> (f64, f64) {
+    let (p, ep) = two_product(omega, t);
+    let s = p + phase;
+    let b = s - p;
+    let es = (p - (s - b)) + (phase - b);
+    let lo = ep + es;
+    let (sn, cs) = libm::sincos(s);
+    (sn + lo * cs, cs - lo * sn)
+}
+
 /// One sinusoid a·sin(ω·t + φ) in absolute time t.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sinusoid {
@@ -109,7 +138,7 @@ pub struct Sinusoid {
 impl Sinusoid {
     /// Value and time derivative at t.
     pub fn eval(&self, t: f64) -> (f64, f64) {
-        let (s, c) = (self.omega * t + self.phase).sin_cos();
+        let (s, c) = phase_sin_cos(self.omega, t, self.phase);
         (self.amp * s, self.amp * self.omega * c)
     }
 }
@@ -150,9 +179,9 @@ pub const ISO_COMPONENTS: usize = 360;
 pub fn iso_band_power(gd0: f64, w: f64, lo: f64, hi: f64) -> f64 {
     let n0 = 0.1;
     if (w - 1.0).abs() < 1e-12 {
-        gd0 * n0 * (hi / lo).ln()
+        gd0 * n0 * libm::log(hi / lo)
     } else {
-        gd0 * n0.powf(w) * (hi.powf(1.0 - w) - lo.powf(1.0 - w)) / (1.0 - w)
+        gd0 * libm::pow(n0, w) * (libm::pow(hi, 1.0 - w) - libm::pow(lo, 1.0 - w)) / (1.0 - w)
     }
 }
 
@@ -236,11 +265,11 @@ impl Road {
             return Err("roadType Iso8608 needs v > 0 and w > 0".into());
         }
         let (lo, hi) = ISO_BAND;
-        let ratio = (hi / lo).powf(1.0 / ISO_COMPONENTS as f64);
+        let ratio = libm::pow(hi / lo, 1.0 / ISO_COMPONENTS as f64);
         let mut rng = 0x5143_4152_0000_0000_u64 ^ (p.seed as u32 as u64);
         Ok((0..ISO_COMPONENTS)
             .map(|k| {
-                let a = lo * ratio.powi(k as i32);
+                let a = lo * libm::pow(ratio, k as f64);
                 let b = a * ratio;
                 let power = iso_band_power(gd0, p.w, a, b);
                 let phase = (splitmix64(&mut rng) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 * PI;
@@ -318,7 +347,7 @@ impl Road {
     pub fn derivatives(&self, t: f64) -> [f64; 4] {
         let piece = self.piece(t);
         piece.sines.iter().fold([piece.c0 + piece.c1 * t, piece.c1, 0.0, 0.0], |mut acc, s| {
-            let (sn, cs) = (s.omega * t + s.phase).sin_cos();
+            let (sn, cs) = phase_sin_cos(s.omega, t, s.phase);
             let (a, w) = (s.amp, s.omega);
             acc[0] += a * sn;
             acc[1] += a * w * cs;

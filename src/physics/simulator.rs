@@ -11,9 +11,20 @@
 //! continues from there in the new mode. So the result does not depend on the
 //! communication step size. With no profile and no nonlinearity the step is
 //! the plain linear one.
+//!
+//! The road sinusoids' particular solution and the road at the sub-step
+//! ends come from [`RoadPhasors`] (one complex product per sinusoid and
+//! sub-step); [`Simulator::set_direct_sums`] evaluates each sinusoid
+//! directly instead, the reference the tests compare with.
+//!
+//! A switch is seen where a guard changes sign between two checks: a
+//! lift-off shorter than the check interval (on a rough road, fractions of
+//! a millisecond) is seen by a master whose steps put a check inside it,
+//! and not by one whose steps do not.
 
 use super::model::{Input, Mode, NX, Output, State, StateSpace, Stop, inp, st};
 use super::params::Parameters;
+use super::phasor::{RoadClock, RoadPhasors};
 use super::road::{Piece, Road};
 use super::solver::{Discretization, Solver, SolverError};
 use nalgebra::{Complex, SMatrix, SVector};
@@ -21,13 +32,28 @@ use nalgebra::{Complex, SMatrix, SVector};
 /// Switching functions are evaluated at least this often \[s\].
 pub const CHECK_INTERVAL: f64 = 1e-3;
 /// Switching instants are located to this accuracy \[s\].
-pub const SWITCH_TOLERANCE: f64 = 1e-12;
+pub const SWITCH_TOLERANCE: f64 = 1e-14;
 /// A step needing more sub-steps than this (10⁴ s at 1 ms) is refused.
 const MAX_SUB_STEPS: f64 = 1e7;
 /// More switches than this in one step means chattering: the step fails.
 const MAX_SWITCHES: usize = 10_000;
 
 type CVec = SVector<Complex<f64>, NX>;
+
+/// A road piece as the stepping carries it: c0 + c1·t, plus all the road's
+/// sinusoids if `sines` (every piece has all of them or none).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Lin {
+    c0: f64,
+    c1: f64,
+    sines: bool,
+}
+
+impl Lin {
+    fn of(piece: &Piece<'_>) -> Self {
+        Self { c0: piece.c0, c1: piece.c1, sines: !piece.sines.is_empty() }
+    }
+}
 
 /// Per mode: the solver and the particular-solution phasors of the road sinusoids.
 #[derive(Clone, Debug)]
@@ -43,6 +69,10 @@ pub struct Simulator {
     params: Parameters,
     road: Road,
     modes: Box<[ModeData; Mode::COUNT]>,
+    /// The road sinusoids advanced along the steps (see [`RoadPhasors`]).
+    phasors: RoadPhasors,
+    /// Evaluate every sinusoid directly at every time (the reference).
+    direct: bool,
 }
 
 /// What happened in a step.
@@ -56,11 +86,40 @@ impl Simulator {
     /// A simulator for these parameters and this road.
     pub fn new(params: &Parameters, road: Road) -> Self {
         let modes = Self::build(params, &road);
-        Self { params: *params, road, modes }
+        let phasors = Self::phasors_of(&road, &modes);
+        Self { params: *params, road, modes, phasors, direct: false }
     }
 
     fn rebuild(&mut self) {
         self.modes = Self::build(&self.params, &self.road);
+        self.phasors = Self::phasors_of(&self.road, &self.modes);
+    }
+
+    fn phasors_of(road: &Road, modes: &[ModeData; Mode::COUNT]) -> RoadPhasors {
+        let g: Vec<_> = modes.iter().map(|m| m.phasors.clone()).collect();
+        RoadPhasors::new(road.sinusoids(), &g)
+    }
+
+    /// Evaluate the road sinusoids directly (`sin_cos` of each) at every
+    /// time instead of advancing their phasors: the reference the advanced
+    /// phasors are tested against. Off by default.
+    pub fn set_direct_sums(&mut self, on: bool) {
+        self.direct = on;
+        self.phasors.reset();
+    }
+
+    /// The clock of the advanced road phasors (part of an FMU state; None:
+    /// there are none).
+    pub fn road_clock(&self) -> Option<RoadClock> {
+        self.phasors.clock()
+    }
+
+    /// Rebuild the road phasors of `clock` (from an FMU state), bit for bit
+    /// as the steps left them; their sums in `mode`.
+    pub fn set_road_clock(&mut self, clock: Option<&RoadClock>, mode: Mode) {
+        if !self.direct {
+            self.phasors.set_clock(clock, mode);
+        }
     }
 
     /// Every mode's model, solver and road phasors.
@@ -139,12 +198,26 @@ impl Simulator {
     /// The total road input [y_road, F_A] and its slope at time t, for external
     /// inputs `u` set at `t0` with slopes `du`.
     pub fn total_input(&self, u: &Input, du: &Input, t0: f64, t: f64) -> (Input, Input) {
-        let (y, v) = self.road.eval(t);
+        let (y, v) = self.road_at(t);
         let mut ut = u + du * (t - t0);
         ut[inp::Y_S] += y;
         let mut dut = *du;
         dut[inp::Y_S] += v;
         (ut, dut)
+    }
+
+    /// Road height and slope at t: from the advanced phasors where they
+    /// are at t, else [`Road::eval`].
+    #[inline]
+    pub fn road_at(&self, t: f64) -> (f64, f64) {
+        let piece = self.road.piece(t);
+        if piece.sines.is_empty() {
+            return (piece.c0 + piece.c1 * t, piece.c1);
+        }
+        match self.phasors.road_at(t) {
+            Some((y, v)) if !self.direct => (piece.c0 + piece.c1 * t + y, piece.c1 + v),
+            _ => piece.eval(t),
+        }
     }
 
     /// Outputs in `mode` at time t.
@@ -233,39 +306,77 @@ impl Simulator {
         mode
     }
 
-    /// The road sinusoids' particular solution in `mode` at t (zero off the piece).
-    fn particular(&self, mode: Mode, piece: &Piece<'_>, t: f64) -> State {
+    /// The road sinusoids' particular solution in `mode` at t (zero off the
+    /// piece), each sinusoid evaluated directly: the reference.
+    pub fn particular_direct(&self, mode: Mode, piece: &Piece<'_>, t: f64) -> State {
         if piece.sines.is_empty() {
             return State::zeros();
         }
         let phasors = &self.modes[mode.index()].phasors;
         piece.sines.iter().zip(phasors).fold(State::zeros(), |acc, (s, g)| {
-            let (sn, cs) = (s.omega * t + s.phase).sin_cos();
+            let (sn, cs) = super::road::phase_sin_cos(s.omega, t, s.phase);
             let z = Complex::new(cs, sn);
             acc + g.map(|c| (c * z).im)
         })
     }
 
-    /// x at sa + d from x at sa, in `mode`, on one road piece.
+    /// X_p in `mode` and the road (y, ẏ) at t on `piece`, directly (no
+    /// phasor changes).
+    fn particular_road(&self, mode: Mode, piece: &Lin, t: f64) -> (State, (f64, f64)) {
+        let lin = (piece.c0 + piece.c1 * t, piece.c1);
+        if !piece.sines {
+            return (State::zeros(), lin);
+        }
+        if self.direct {
+            let piece = Piece { c0: piece.c0, c1: piece.c1, sines: self.road.sinusoids() };
+            return (self.particular_direct(mode, &piece, t), piece.eval(t));
+        }
+        let (xp, (y, v)) = self.phasors.direct(mode, t);
+        (xp, (lin.0 + y, lin.1 + v))
+    }
+
+    /// [`Self::particular_road`] from the phasors where they are at t
+    /// (else they move there).
+    fn particular_at(&mut self, mode: Mode, piece: &Lin, t: f64) -> (State, (f64, f64)) {
+        if !piece.sines || self.direct {
+            return self.particular_road(mode, piece, t);
+        }
+        let (xp, (y, v)) = self.phasors.at(mode, t);
+        (xp, (piece.c0 + piece.c1 * t + y, piece.c1 + v))
+    }
+
+    /// [`Self::particular_road`] at `tb`, the phasors advanced there from
+    /// `ta` by the sub-step `delta`.
+    fn particular_next(&mut self, mode: Mode, piece: &Lin, ta: f64, tb: f64, delta: f64) -> (State, (f64, f64)) {
+        if !piece.sines || self.direct {
+            return self.particular_road(mode, piece, tb);
+        }
+        let (xp, (y, v)) = self.phasors.advance(mode, ta, tb, delta);
+        (xp, (piece.c0 + piece.c1 * tb + y, piece.c1 + v))
+    }
+
+    /// x at sa + d from x at sa (X_p there `xp_a`), in `mode`, on one road
+    /// piece, with the road's (y, ẏ) at sa + d.
     #[allow(clippy::too_many_arguments)]
     fn propagate(
         &self,
         disc: &Discretization,
         mode: Mode,
-        piece: &Piece<'_>,
+        piece: &Lin,
         x: &State,
+        xp_a: &State,
         u: &Input,
         du: &Input,
         t0: f64,
         sa: f64,
-    ) -> State {
-        let z = x - self.particular(mode, piece, sa);
-        Self::advance(disc, piece, &z, u, du, t0, sa) + self.particular(mode, piece, sa + disc.h)
+    ) -> (State, (f64, f64)) {
+        let (xp_b, road) = self.particular_road(mode, piece, sa + disc.h);
+        (Self::advance(disc, piece, &(x - xp_a), u, du, t0, sa) + xp_b, road)
     }
 
     /// z = x − X_p over one sub-step: the linear part of the road as a
     /// first-order-hold input.
-    fn advance(disc: &Discretization, piece: &Piece<'_>, z: &State, u: &Input, du: &Input, t0: f64, sa: f64) -> State {
+    fn advance(disc: &Discretization, piece: &Lin, z: &State, u: &Input, du: &Input, t0: f64, sa: f64) -> State {
         let mut ua = u + du * (sa - t0);
         ua[inp::Y_S] += piece.c0 + piece.c1 * sa;
         let mut dua = *du;
@@ -324,17 +435,18 @@ impl Simulator {
             let mut switched = false;
             // One piece up to tb; its particular solution is carried from one
             // sub-step's end to the next one's start.
-            let piece = self.road.piece(0.5 * (ta + tb));
-            let mut xp_a = self.particular(m, &piece, ta);
+            let piece = Lin::of(&self.road.piece(0.5 * (ta + tb)));
+            let (mut xp_a, mut road_a) = self.particular_at(m, &piece, ta);
             for j in 0..n {
                 let sa = ta + j as f64 * delta;
                 let sb = if j + 1 == n { tb } else { ta + (j + 1) as f64 * delta };
-                let disc = *self.modes[m.index()].solver.discretization(delta, sa)?.0;
-                let xp_b = self.particular(m, &piece, sb);
-                let xb = Self::advance(&disc, &piece, &(xa - xp_a), u, du, t, sa) + xp_b;
-                if let Some((tau, slot)) = self.first_switch(m, &piece, &xa, &xb, u, du, t, sa, sb)? {
+                let (xp_b, road_b) = self.particular_next(m, &piece, sa, sb, delta);
+                let disc = self.modes[m.index()].solver.discretization(delta, sa)?.0;
+                let xb = Self::advance(disc, &piece, &(xa - xp_a), u, du, t, sa) + xp_b;
+                let ends = [(&xa, &xp_a, road_a), (&xb, &xp_b, road_b)];
+                if let Some((tau, slot)) = self.first_switch(m, &piece, ends, u, du, t, sa, sb)? {
                     let exact = self.modes[m.index()].solver.exact(tau)?;
-                    xa = self.propagate(&exact, m, &piece, &xa, u, du, t, sa);
+                    xa = self.propagate(&exact, m, &piece, &xa, &xp_a, u, du, t, sa).0;
                     ta = sa + tau;
                     m = Self::switched(m, slot);
                     report.switches += 1;
@@ -346,6 +458,7 @@ impl Simulator {
                 }
                 xa = xb;
                 xp_a = xp_b;
+                road_a = road_b;
             }
             if !switched {
                 ta = tb;
@@ -362,13 +475,13 @@ impl Simulator {
 
     /// The earliest guard that goes from ≥ 0 at sa to < 0 at sb, located on
     /// the exact solution: (time after sa just past the switch, slot).
+    /// `ends`: x, X_p and the road piece's (y, ẏ) at sa and at sb.
     #[allow(clippy::too_many_arguments)]
     fn first_switch(
         &self,
         m: Mode,
-        piece: &Piece<'_>,
-        xa: &State,
-        xb: &State,
+        piece: &Lin,
+        ends: [(&State, &State, (f64, f64)); 2],
         u: &Input,
         du: &Input,
         t0: f64,
@@ -378,12 +491,10 @@ impl Simulator {
         if !self.params.is_nonlinear() {
             return Ok(None);
         }
-        let road_at = |t: f64| {
-            let (y, v) = piece.eval(t);
-            (y + u[inp::Y_S] + du[inp::Y_S] * (t - t0), v + du[inp::Y_S])
-        };
-        let ga = self.guards(m, xa, road_at(sa));
-        let gb = self.guards(m, xb, road_at(sb));
+        let total = |t: f64, (y, v): (f64, f64)| (y + u[inp::Y_S] + du[inp::Y_S] * (t - t0), v + du[inp::Y_S]);
+        let [(xa, xp_a, road_a), (xb, _, road_b)] = ends;
+        let ga = self.guards(m, xa, total(sa, road_a));
+        let gb = self.guards(m, xb, total(sb, road_b));
         let mut best: Option<(f64, usize)> = None;
         for slot in 0..3 {
             if !(ga[slot] >= 0.0 && gb[slot] < 0.0) {
@@ -391,8 +502,8 @@ impl Simulator {
             }
             let g = |tau: f64| -> Result<f64, SolverError> {
                 let d = self.modes[m.index()].solver.exact(tau)?;
-                let x = self.propagate(&d, m, piece, xa, u, du, t0, sa);
-                Ok(self.guards(m, &x, road_at(sa + tau))[slot])
+                let (x, road) = self.propagate(&d, m, piece, xa, xp_a, u, du, t0, sa);
+                Ok(self.guards(m, &x, total(sa + tau, road))[slot])
             };
             let (mut lo, mut hi, mut flo, mut fhi) = (0.0, sb - sa, ga[slot], gb[slot]);
             let mut side = 0i8;
@@ -430,6 +541,7 @@ impl Simulator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::phasor::MAX_CHAIN;
     use crate::physics::road::{RoadParams, RoadType};
 
     fn bump(lift_off: bool) -> (Parameters, Road) {
@@ -593,6 +705,137 @@ mod tests {
             min_linear = min_linear.min(p.static_tire_load() + y[crate::physics::model::out::TIRE_FORCE]);
         }
         assert!(min_linear < -100.0, "the linear tyre must pull: {min_linear}");
+    }
+
+    /// The default car on an ISO 8608 road of `class`, with or without lift-off.
+    fn iso(class: i32, lift_off: bool) -> Simulator {
+        let p = Parameters { tire_lift_off: lift_off, ..Parameters::default() };
+        Simulator::new(&p, Road::new(RoadParams { kind: RoadType::Iso8608, class, ..RoadParams::default() }).unwrap())
+    }
+
+    /// Step `sim` to `t_end` at h, calling `each(k, x, mode, outputs)` after
+    /// step k; the number of switches. From t_k = k·h as masters compute it,
+    /// or (`chained`) from t_(k+1) = t_k + h, where the direct evaluation's
+    /// particular solution is continuous from step to step (at k·h it jumps
+    /// by an ulp of t at each step, which adds up to 1e-12 of the outputs).
+    fn iso_run(
+        sim: &mut Simulator,
+        h: f64,
+        t_end: f64,
+        chained: bool,
+        each: &mut dyn FnMut(usize, &State, Mode, &Output),
+    ) -> usize {
+        let (mut x, mut m) = (State::zeros(), Mode::LINEAR);
+        let (u, du) = (Input::zeros(), Input::zeros());
+        let mut switches = 0;
+        let mut t = 0.0;
+        for k in 0..(t_end / h).round() as usize {
+            if !chained {
+                t = k as f64 * h;
+            }
+            switches += sim.step(&mut x, &mut m, &u, &du, t, h).unwrap().switches;
+            // The outputs where the simulator's clock is (t + h, which the
+            // next step's k·h may differ from by an ulp).
+            each(k + 1, &x, m, &sim.output(m, &x, &u, &du, t + h, t + h));
+            t += h;
+        }
+        switches
+    }
+
+    #[test]
+    fn advanced_phasors_give_the_direct_sums_outputs() {
+        // 30 s of ISO class B, and of class E with lift-off: each output
+        // against its RMS, the direct evaluation of every sinusoid.
+        for (class, lift_off) in [(2, false), (5, true)] {
+            let mut reference = iso(class, lift_off);
+            reference.set_direct_sums(true);
+            let mut ys = Vec::new();
+            let n_ref = iso_run(&mut reference, 1e-3, 30.0, true, &mut |_, _, m, y| ys.push((m, *y)));
+            let rms =
+                Output::from_fn(|i, _| (ys.iter().map(|(_, y)| y[i] * y[i]).sum::<f64>() / ys.len() as f64).sqrt());
+            let mut worst = Output::zeros();
+            let n = iso_run(&mut iso(class, lift_off), 1e-3, 30.0, true, &mut |k, _, m, y| {
+                assert_eq!(m, ys[k - 1].0, "class {class}: mode at step {k}");
+                worst = worst.zip_map(&(y - ys[k - 1].1), |w: f64, d: f64| w.max(d.abs()));
+            });
+            assert_eq!(n, n_ref);
+            assert!(!lift_off || n > 20, "class {class}: the wheel must leave the road often ({n} switches)");
+            let rel = worst.component_div(&rms);
+            eprintln!("class {class}, lift-off {lift_off}: {n} switches, worst/RMS {rel:.2e}");
+            // With frequent lift-off the wheel's outputs differ by up to
+            // 1.6e-12 of their RMS at steps with a switch (the two sum the
+            // sinusoids in different orders); 1e-12 elsewhere.
+            let bound = if lift_off { 2e-12 } else { 1e-12 };
+            assert!(rel.iter().all(|r| *r <= bound), "class {class}: {rel:e}");
+        }
+    }
+
+    #[test]
+    fn iso_results_do_not_depend_on_the_step_size() {
+        // h = 1 ms and 0.5 ms at their common points over 20 s: y_A, y_R.
+        // With lift-off only the end is compared: a lift-off shorter than
+        // the guard check interval (1 ms) is seen by the finer steps alone
+        // (see the module documentation), so the paths differ in between.
+        for (class, lift_off) in [(2, false), (5, false), (5, true)] {
+            let mut coarse = Vec::new();
+            iso_run(&mut iso(class, lift_off), 1e-3, 20.0, false, &mut |_, x, _, _| coarse.push(*x));
+            let (mut worst, mut end): (f64, f64) = (0.0, 0.0);
+            iso_run(&mut iso(class, lift_off), 5e-4, 20.0, false, &mut |k, x, _, _| {
+                if k % 2 == 0 {
+                    let c = coarse[k / 2 - 1];
+                    end = (x[st::Y_A] - c[st::Y_A]).abs().max((x[st::Y_R] - c[st::Y_R]).abs());
+                    worst = worst.max(end);
+                }
+            });
+            eprintln!("class {class}, lift-off {lift_off}: 1 ms vs 0.5 ms {worst:.2e} m, at 20 s {end:.2e} m");
+            assert!(end <= 1e-11, "class {class}: {end:e} m at 20 s");
+            assert!(lift_off || worst <= 1e-11, "class {class}: {worst:e} m");
+        }
+    }
+
+    #[test]
+    fn a_road_clock_rebuilds_the_phasors_bit_for_bit() {
+        // Class E with lift-off, taken mid-chain after switches: a fresh
+        // simulator given the clock continues bit for bit; one stepping at
+        // another h continues to the same motion.
+        let h = 1e-3;
+        let mut a = iso(5, true);
+        let (mut x, mut m) = (State::zeros(), Mode::LINEAR);
+        let (u, du) = (Input::zeros(), Input::zeros());
+        let mut switches = 0;
+        let mut k = 0;
+        while switches < 4 || a.road_clock().is_none_or(|c| c.steps < 5) {
+            switches += a.step(&mut x, &mut m, &u, &du, k as f64 * h, h).unwrap().switches;
+            k += 1;
+        }
+        let clock = a.road_clock().unwrap();
+        assert!(clock.is_valid() && clock.steps > 0, "{clock:?}");
+        let (mut b, mut c) = (iso(5, true), iso(5, true));
+        b.set_road_clock(Some(&clock), m);
+        c.set_road_clock(Some(&clock), m);
+        let t0 = k as f64 * h;
+        assert_eq!(a.road_at(t0).0.to_bits(), b.road_at(t0).0.to_bits());
+        let (mut xb, mut mb, mut xc, mut mc) = (x, m, x, m);
+        let mut after = 0;
+        for j in 0..3000 {
+            let t = (k + j) as f64 * h;
+            after += a.step(&mut x, &mut m, &u, &du, t, h).unwrap().switches;
+            b.step(&mut xb, &mut mb, &u, &du, t, h).unwrap();
+            assert_eq!((x.map(f64::to_bits), m), (xb.map(f64::to_bits), mb), "step {j}");
+            for i in 0..2 {
+                c.step(&mut xc, &mut mc, &u, &du, t + i as f64 * h / 2.0, h / 2.0).unwrap();
+            }
+            assert!((x - xc).amax() <= 1e-11, "step {j}: {x} vs {xc}");
+        }
+        assert!(after > 0, "switches after the restore too");
+        // A clock that cannot be rebuilt is refused by is_valid.
+        assert!(!RoadClock { steps: MAX_CHAIN + 1, ..clock }.is_valid());
+        assert!(!RoadClock { t: f64::INFINITY, ..clock }.is_valid());
+        assert!(!RoadClock { h: 0.0, ..clock }.is_valid(), "a chain of products needs its sub-step");
+        assert!(RoadClock { h: 0.0, steps: 0, ..clock }.is_valid());
+        // No clock: the phasors start on the direct evaluation again.
+        b.set_road_clock(None, m);
+        assert!(b.road_clock().is_none());
     }
 
     /// Largest |suspension travel| over 1 s on a 0.08 m road step, and whether a stop engaged.

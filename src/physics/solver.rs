@@ -243,7 +243,17 @@ impl Discretization {
     /// x(t+h) for inputs u + u̇·s over the step, with the mode's constant term.
     #[inline]
     pub fn step_affine(&self, x: &State, u: &Input, du: &Input) -> State {
-        x + (self.phi_minus_i * x + self.gamma * u + self.gamma_rate * du + self.gamma_affine)
+        // Written out over the columns, as `step` (the generic products are
+        // calls, on every sub-step of a road or contact step).
+        let (p, g, r) = (self.phi_minus_i.as_slice(), self.gamma.as_slice(), self.gamma_rate.as_slice());
+        let mut next = [0.0; NX];
+        for i in 0..NX {
+            let px = p[i] * x[0] + p[NX + i] * x[1] + p[2 * NX + i] * x[2] + p[3 * NX + i] * x[3];
+            let gu = (g[i] * u[0] + g[NX + i] * u[1]) + (g[2 * NX + i] * u[2] + g[3 * NX + i] * u[3]);
+            let rd = (r[i] * du[0] + r[NX + i] * du[1]) + (r[2 * NX + i] * du[2] + r[3 * NX + i] * du[3]);
+            next[i] = x[i] + (((px + gu) + rd) + self.gamma_affine[i]);
+        }
+        State::from(next)
     }
 
     /// x(t+h) for inputs u + u̇·s over the step.
@@ -295,8 +305,10 @@ impl Solver {
         match &self.spectral {
             Some(sp) => Discretization::from_spectral(sp, h),
             None => {
+                // Counted once taken: a refused h is no discretization.
+                let d = Discretization::new(&self.ss, h)?;
                 EXPM_FALLBACKS.fetch_add(1, Ordering::Relaxed);
-                Discretization::new(&self.ss, h)
+                Ok(d)
             }
         }
     }

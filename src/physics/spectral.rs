@@ -165,7 +165,7 @@ fn scalar_phis(z: f64) -> [f64; 4] {
         [1.0 + p0m, p0m, p1, p2]
     } else {
         // |z| > 1: e^z − 1 and φ₁ − 1 lose at most a factor of 3.
-        let e = z.exp();
+        let e = libm::exp(z);
         let p1 = (e - 1.0) / z;
         [e, e - 1.0, p1, (p1 - 1.0) / z]
     }
@@ -190,24 +190,24 @@ fn closed_form(x: f64, y: f64) -> [Pair; 4] {
         // A close real pair with |x| > 3√y > 3: from both exponentials
         // (e^x·cosh √y could be 0·∞), and e^{x±√y} is not near 1.
         let d = y.sqrt();
-        let (e1, e2) = ((x + d).exp(), (x - d).exp());
+        let (e1, e2) = (libm::exp(x + d), libm::exp(x - d));
         let c0 = 0.5 * (e1 + e2);
         (c0, c0 - 1.0, (e1 - e2) * (0.5 / d))
     } else {
         let (cs, csm, sn) = if y < 0.0 {
             let nu = (-y).sqrt();
-            let (s, c) = (0.5 * nu).sin_cos();
+            let (s, c) = libm::sincos(0.5 * nu);
             (1.0 - 2.0 * s * s, -2.0 * s * s, if nu > 0.0 { 2.0 * s * c / nu } else { 1.0 })
         } else {
             let d = y.sqrt();
-            let (s, c) = ((0.5 * d).sinh(), (0.5 * d).cosh());
+            let (s, c) = (libm::sinh(0.5 * d), libm::cosh(0.5 * d));
             (1.0 + 2.0 * s * s, 2.0 * s * s, if d > 0.0 { 2.0 * s * c / d } else { 1.0 })
         };
         let (ex, exm) = if x < -0.5 {
-            let e = x.exp();
+            let e = libm::exp(x);
             (e, e - 1.0)
         } else {
-            let em = x.exp_m1();
+            let em = libm::expm1(x);
             (1.0 + em, em)
         };
         (ex * cs, exm * cs + csm, ex * sn)
@@ -986,8 +986,8 @@ mod tests {
         assert!(fresh);
         assert_eq!(*d, Discretization::new(&ss, 1e-3).unwrap(), "the fallback is the augmented expm");
         assert!(solver.exact(2e-3).is_ok());
-        // Other tests may add to the process-wide count, never take from it.
-        assert!(expm_fallbacks() >= before + 2, "both fallbacks counted");
+        // The exact count (process-wide, so other tests here add to it): tests/expm_fallbacks.rs.
+        assert!(expm_fallbacks() > before, "counted");
         // The default car takes the splitting in every mode.
         let p = Parameters { tire_lift_off: true, travel_limit: 0.03, c_stop: 2e5, ..Parameters::default() };
         for mode in 0..Mode::COUNT {

@@ -740,3 +740,53 @@ pub fn states_of_another_fmu_or_kind_are_refused(fmu: &'static Fmu) {
         target.finish();
     }
 }
+
+/// Every FMU state the FMU hands out restores, also after a legal but
+/// extreme input (each real input at ±f64::MAX, one at a time and all at
+/// once, set in initialization mode): an output may overflow at
+/// initialization, and the state holds the overflowed value. fmi2SetFMUstate
+/// and the serialized bytes give an instance with every value bit-identical,
+/// and the bytes serialize again to themselves.
+pub fn a_state_after_an_extreme_input_restores(fmu: &'static Fmu) {
+    let inputs: Vec<Vr> = fmu.md.real_inputs().iter().map(|v| v.vr).collect();
+    let mut cases: Vec<Vec<(Vr, f64)>> = Vec::new();
+    for &vr in &inputs {
+        cases.push(vec![(vr, f64::MAX)]);
+        cases.push(vec![(vr, -f64::MAX)]);
+    }
+    cases.push(inputs.iter().map(|&vr| (vr, f64::MAX)).collect());
+    cases.push(inputs.iter().enumerate().map(|(i, &vr)| (vr, if i % 2 == 0 { f64::MAX } else { -f64::MAX })).collect());
+    let mut non_finite = 0;
+    for me in fmu.kinds() {
+        for case in &cases {
+            let what = format!("{} {}: {case:?}", fmu.spec.name, kind_name(me));
+            let inst = fmu.instance(me, "extreme");
+            assert_eq!(inst.setup_experiment(0.0, None), OK);
+            assert_eq!(inst.enter_initialization_mode(), OK);
+            let (vrs, u): (Vec<Vr>, Vec<f64>) = case.iter().copied().unzip();
+            assert_eq!(inst.set_real(&vrs, &u), OK, "{what}: finite, so accepted: {:?}", inst.log.errors());
+            if inst.exit_initialization_mode() != OK {
+                // Refused with a reason is fine; the refused instance is not the subject.
+                inst.log.assert_error(&["fmi2ExitInitializationMode"]);
+                continue;
+            }
+            let values = all_values(&inst).expect("readable after initialization");
+            non_finite += usize::from(values.iter().any(|(_, b)| !f64::from_bits(*b).is_finite()));
+            let mut state = inst.new_fmu_state();
+            assert_eq!(inst.set_fmu_state(state), OK, "{what}: its own state: {:?}", inst.log.errors());
+            assert_eq!(all_values(&inst), Some(values.clone()), "{what}: values after fmi2SetFMUstate");
+            if fmu.can_serialize() {
+                let bytes = inst.serialize_fmu_state(state);
+                let other = fmu.instance(me, "extreme copy");
+                let mut copy: FmuState = null_mut();
+                assert_eq!(other.deserialize_fmu_state(&bytes, &mut copy), OK, "{what}: {:?}", other.log.errors());
+                assert_eq!(other.serialize_fmu_state(copy), bytes, "{what}: re-serialized");
+                assert_eq!(other.set_fmu_state(copy), OK, "{what}: its bytes: {:?}", other.log.errors());
+                assert_eq!(all_values(&other), Some(values), "{what}: values after the bytes restored");
+                assert_eq!(other.free_fmu_state(&mut copy), OK);
+            }
+            assert_eq!(inst.free_fmu_state(&mut state), OK);
+        }
+    }
+    eprintln!("{}: {non_finite} of the initialized extreme cases read a non-finite value", fmu.spec.name);
+}

@@ -1,19 +1,18 @@
-//! Reproducers of defects the conformance suite found, one test each,
-//! ignored until the FMU is fixed (then remove the `ignore` and switch off
-//! the matching `DEFECT_…` constant of `random::oracle`).
+//! Reproducers of defects the conformance suite and importers found, one
+//! test each, kept so that the fixes stay fixed.
 
 use crate::common::*;
+use crate::fmi3::harness as h3;
 use crate::harness::{FMUS, by_name};
 
+/// The rule both versions' do-step refusal names.
+const RULE: &str = "the step must end at a finite time";
+
 /// fmi2DoStep must not take the instance's time to +inf: a step whose end
-/// t + h is not finite is refused (or at least leaves a time and an FMU
-/// state the instance can go on from). Skyhook accepts it: its time becomes
-/// +inf, every later fmi2DoStep is refused (no currentCommunicationPoint
-/// equals +inf − +inf), and fmi2SetFMUstate refuses the state
-/// fmi2GetFMUstate gives ("the FMU state is inconsistent (state, time or
-/// stopTime)").
+/// t + h is not finite is refused with fmi2Error and the rule named, so an
+/// accepted step always leaves a finite time and an FMU state that
+/// restores. (Skyhook, whose step does nothing else, once accepted it.)
 #[test]
-#[ignore = "bug: fmi2DoStep accepts a step to t + h = +inf (Skyhook); the state cannot be restored"]
 fn a_step_never_takes_the_time_to_infinity() {
     for fmu in FMUS.iter().map(|s| by_name(s.name)).filter(|f| f.has(false)) {
         let inst = fmu.instance(false, "infinite time");
@@ -33,5 +32,242 @@ fn a_step_never_takes_the_time_to_infinity() {
             assert_eq!(inst.set_fmu_state(state), OK, "{}: {:?}", fmu.spec.name, inst.log.errors());
             assert_eq!(inst.free_fmu_state(&mut state), OK);
         }
+        // From the largest start time every step overflows: refused, the rule named.
+        let inst = fmu.instance(false, "late start");
+        assert_eq!(inst.setup_experiment(f64::MAX, None), OK, "{}: {:?}", fmu.spec.name, inst.log.errors());
+        assert_eq!(inst.enter_initialization_mode(), OK);
+        assert_eq!(inst.exit_initialization_mode(), OK, "{}: {:?}", fmu.spec.name, inst.log.errors());
+        assert_eq!(inst.do_step(f64::MAX, f64::MAX), ERROR, "{}", fmu.spec.name);
+        assert!(inst.log.errors().iter().any(|e| e.contains(RULE)), "{}: {:?}", fmu.spec.name, inst.log.errors());
     }
+}
+
+/// The same for fmi3DoStep, in every FMI 3.0 FMU.
+#[test]
+fn an_fmi3_step_never_takes_the_time_to_infinity() {
+    for name in h3::FMI3_FMUS {
+        let fmu = h3::by_name(name);
+        for start in [0.0, f64::MAX] {
+            let inst = fmu.instance(false);
+            assert_eq!(inst.enter_init(start, None), h3::OK, "{name}: {:?}", inst.log.records());
+            assert_eq!(inst.exit_init(), h3::OK, "{name}: {:?}", inst.log.records());
+            if fmu.has_event_mode() {
+                assert_eq!(inst.enter_step_mode(), h3::OK);
+            }
+            let mut t = start;
+            for k in 0..2 {
+                let (s, out) = inst.do_step(t, f64::MAX);
+                if s != h3::OK {
+                    assert_eq!(s, h3::ERROR, "{name}: step {k} from {t}");
+                    break;
+                }
+                t = out.last_successful_time;
+                let (s, now) = inst.get_f64(&[h3::TIME_VR]);
+                assert_eq!(s, h3::OK);
+                assert!(t.is_finite() && now[0] == t, "{name}: an accepted step took the time to {t} ({now:?})");
+                let mut state = std::ptr::null_mut();
+                assert_eq!(inst.get_fmu_state(&mut state), h3::OK);
+                assert_eq!(inst.set_fmu_state(state), h3::OK, "{name}: {:?}", inst.log.records());
+                assert_eq!(inst.free_fmu_state(&mut state), h3::OK);
+            }
+            if start == f64::MAX {
+                assert!(t == start, "{name}: a step from the largest time was accepted");
+                assert!(inst.log.errors().iter().any(|e| e.contains(RULE)), "{name}: {:?}", inst.log.errors());
+            }
+        }
+    }
+}
+
+/// What a Model Exchange master needs of an instance, in either version.
+trait MeInstance {
+    fn states(&self) -> Vec<f64>;
+    fn derivatives(&self) -> Vec<f64>;
+    fn set_states(&self, x: &[f64]);
+    fn indicators(&self) -> Vec<f64>;
+    fn set_time(&self, t: f64);
+    /// CompletedIntegratorStep: enterEventMode.
+    fn completed(&self) -> bool;
+    /// EnterEventMode (unless in event mode after initialization), the
+    /// event iteration, EnterContinuousTimeMode: the next time event.
+    fn handle_event(&self, enter: bool) -> Option<f64>;
+    /// In free flight, the contact guard: the gap (m) by which the wheel is
+    /// above the road beyond its static tyre deflection; None in contact.
+    fn free_flight_gap(&self) -> Option<f64>;
+}
+
+const CONTACT: u32 = 60;
+
+impl MeInstance for crate::harness::Instance {
+    fn states(&self) -> Vec<f64> {
+        let (s, x) = self.get_continuous_states(4);
+        assert_eq!(s, OK);
+        x
+    }
+    fn derivatives(&self) -> Vec<f64> {
+        let (s, dx) = self.get_derivatives(4);
+        assert_eq!(s, OK);
+        dx
+    }
+    fn set_states(&self, x: &[f64]) {
+        assert_eq!(self.set_continuous_states(x), OK);
+    }
+    fn indicators(&self) -> Vec<f64> {
+        let (s, z) = self.get_event_indicators(3);
+        assert_eq!(s, OK);
+        z
+    }
+    fn set_time(&self, t: f64) {
+        assert_eq!(crate::harness::Instance::set_time(self, t), OK);
+    }
+    fn completed(&self) -> bool {
+        let (s, event, terminate) = self.completed_integrator_step(true);
+        assert_eq!((s, terminate), (OK, 0));
+        event != 0
+    }
+    fn handle_event(&self, enter: bool) -> Option<f64> {
+        assert!(!enter || self.enter_event_mode() == OK);
+        let info = loop {
+            let (s, info) = self.new_discrete_states();
+            assert_eq!(s, OK);
+            if info.new_discrete_states_needed == 0 {
+                break info;
+            }
+        };
+        assert_eq!(self.enter_continuous_time_mode(), OK);
+        (info.next_event_time_defined != 0).then_some(info.next_event_time)
+    }
+    fn free_flight_gap(&self) -> Option<f64> {
+        let (s, contact) = self.get_boolean(&[CONTACT]);
+        assert_eq!(s, OK);
+        (contact[0] == 0).then(|| self.indicators()[0])
+    }
+}
+
+impl MeInstance for h3::Inst {
+    fn states(&self) -> Vec<f64> {
+        let (s, x) = self.get_array(0, 4);
+        assert_eq!(s, h3::OK);
+        x
+    }
+    fn derivatives(&self) -> Vec<f64> {
+        let (s, dx) = self.get_array(1, 4);
+        assert_eq!(s, h3::OK);
+        dx
+    }
+    fn set_states(&self, x: &[f64]) {
+        assert_eq!(h3::Inst::set_states(self, x), h3::OK);
+    }
+    fn indicators(&self) -> Vec<f64> {
+        let (s, z) = self.get_array(2, 3);
+        assert_eq!(s, h3::OK);
+        z
+    }
+    fn set_time(&self, t: f64) {
+        assert_eq!(h3::Inst::set_time(self, t), h3::OK);
+    }
+    fn completed(&self) -> bool {
+        let (s, event, terminate) = self.completed_integrator_step();
+        assert_eq!((s, terminate), (h3::OK, 0));
+        event != 0
+    }
+    fn handle_event(&self, enter: bool) -> Option<f64> {
+        assert!(!enter || self.enter_event_mode() == h3::OK);
+        let update = loop {
+            let (s, u) = self.update_discrete_states();
+            assert_eq!(s, h3::OK);
+            if u.discrete_states_need_update == 0 {
+                break u;
+            }
+        };
+        assert_eq!(self.enter_ct(), h3::OK);
+        (update.next_event_time_defined != 0).then_some(update.next_event_time)
+    }
+    fn free_flight_gap(&self) -> Option<f64> {
+        let (s, contact) = self.get_bool(&[CONTACT]);
+        assert_eq!(s, h3::OK);
+        (contact[0] == 0).then(|| self.indicators()[0])
+    }
+}
+
+/// fmusim 0.0.39's forward Euler (FMIEuler.c and the ME loop around it):
+/// the states advanced and set, the event indicators read with them while
+/// the time is still the previous one, a state event only where their sign
+/// differs from the stored ones, and the stored ones never refreshed after
+/// an event (the FMU reports no changed states). Then SetTime,
+/// CompletedIntegratorStep, and the event iteration on a state, time or
+/// step event. Returns (the lowest free-flight gap seen after an
+/// iteration, how many steps ended with enterEventMode).
+fn euler_like_fmusim(inst: &impl MeInstance, h: f64, stop: f64) -> (f64, usize) {
+    let mut next_event = inst.handle_event(false);
+    let mut pre_z = inst.indicators();
+    let (mut t, mut lowest, mut step_events) = (0.0, f64::INFINITY, 0);
+    let mut k = 0u32;
+    while t < stop {
+        let regular = f64::from(k + 1) * h;
+        let time_event = next_event.is_some_and(|te| te <= regular);
+        let t_next = if time_event { next_event.unwrap_or(regular) } else { regular };
+        let (mut x, dx) = (inst.states(), inst.derivatives());
+        x.iter_mut().zip(&dx).for_each(|(x, d)| *x += (t_next - t) * d);
+        inst.set_states(&x);
+        let z = inst.indicators();
+        let state_event = z.iter().zip(&pre_z).any(|(z, p)| (*p <= 0.0 && *z > 0.0) || (*p > 0.0 && *z <= 0.0));
+        pre_z = z;
+        t = t_next;
+        if t == regular {
+            k += 1;
+        }
+        inst.set_time(t);
+        let step_event = inst.completed();
+        step_events += usize::from(step_event);
+        if state_event || time_event || step_event {
+            next_event = inst.handle_event(true);
+        }
+        if let Some(gap) = inst.free_flight_gap() {
+            lowest = lowest.min(gap);
+        }
+    }
+    (lowest, step_events)
+}
+
+/// The parameters of the run the issue reports: the ISO 8608 road of class F
+/// with tyre lift-off.
+const ROAD_TYPE: u32 = 50;
+const ROAD_CLASS: u32 = 56;
+const TIRE_LIFT_OFF: u32 = 40;
+
+/// Under fmusim's Euler the wheel sank 12 m through an ISO class F road
+/// within 2 s while the FMU stayed in free flight with its contact guard
+/// negative: the indicators it compares are stale, so the sign change of
+/// re-contact went unseen. The FMU now asks for event mode at
+/// CompletedIntegratorStep when a guard of its mode is negative and not
+/// rising, so no step ends in free flight with the wheel more than a
+/// step's travel below the road. Both versions, QuarterCar.
+#[test]
+fn under_fmusims_euler_the_wheel_stays_on_the_road() {
+    const H: f64 = 1e-3;
+    const STOP: f64 = 2.0;
+    // A wheel falling at 10 m/s travels 1 cm in a step; more than that below the road is sinking.
+    const SUNK: f64 = -0.01;
+    let fmu = by_name("QuarterCar");
+    let inst = fmu.instance(true, "fmusim euler");
+    assert_eq!(inst.setup_experiment(0.0, None), OK);
+    assert_eq!(inst.enter_initialization_mode(), OK);
+    assert_eq!(inst.set_integer(&[ROAD_TYPE, ROAD_CLASS], &[7, 6]), OK);
+    assert_eq!(inst.set_boolean(&[TIRE_LIFT_OFF], &[true]), OK);
+    assert_eq!(inst.exit_initialization_mode(), OK, "{:?}", inst.log.errors());
+    let (lowest, step_events) = euler_like_fmusim(&inst, H, STOP);
+    assert!(lowest > SUNK, "FMI 2.0: the wheel sank to {lowest} m below the road");
+    assert!(step_events > 0, "FMI 2.0: no step asked for event mode");
+    assert!(inst.log.any("enterEventMode = true"), "FMI 2.0: the request is not logged");
+
+    let fmu = h3::by_name("QuarterCar");
+    let inst = fmu.instance(true);
+    assert_eq!(inst.enter_init(0.0, None), h3::OK);
+    assert_eq!(inst.set_i32(&[ROAD_TYPE, ROAD_CLASS], &[7, 6]), h3::OK);
+    assert_eq!(inst.set_bool(&[TIRE_LIFT_OFF], &[true]), h3::OK);
+    assert_eq!(inst.exit_init(), h3::OK, "{:?}", inst.log.errors());
+    let (lowest, step_events) = euler_like_fmusim(&inst, H, STOP);
+    assert!(lowest > SUNK, "FMI 3.0: the wheel sank to {lowest} m below the road");
+    assert!(step_events > 0, "FMI 3.0: no step asked for event mode");
+    assert!(inst.log.any("enterEventMode = true"), "FMI 3.0: the request is not logged");
 }

@@ -3,7 +3,7 @@
 //! (value reference, type, causality, variability, initial, start, min,
 //! max), the continuous states and event indicators, the log categories.
 //! Parsed here with roxmltree, independently of the FMU's own build-time
-//! table (fmi2-build).
+//! table (fmu-build).
 
 use crate::spec::{Ty, Var};
 use std::collections::HashMap;

@@ -98,3 +98,107 @@ pub fn concurrent_instances_match_sequential_runs_bit_for_bit(fmu: &'static Fmu)
         }
     }
 }
+
+/// One thread calls an instance over and over while another frees it, in
+/// every FMU and both versions, through the exported functions: the free
+/// is refused while a call holds the instance ("in use", logged) and taken
+/// between two calls; every call after it is refused (Error), none crashes
+/// or reaches freed memory. (The conformance suite runs under Wine and
+/// QEMU too, so this covers the registry on all three platforms.)
+#[test]
+fn one_thread_frees_an_instance_while_another_calls_it() {
+    use crate::fmi3::harness as h3;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    const ROUNDS: usize = 20;
+    /// Calls until the free, then calls that must all be refused.
+    fn hammer(call: impl Fn() -> i32, freed: &AtomicBool, ok: &AtomicUsize) -> (usize, usize) {
+        let (mut before, mut after) = (0, 0);
+        while after < 100 {
+            let was_freed = freed.load(Ordering::Acquire);
+            let s = call();
+            if was_freed {
+                assert_eq!(s, ERROR, "a call after the free was not refused");
+                after += 1;
+            } else {
+                assert!(s == OK || s == ERROR, "status {s}");
+                before += usize::from(s == OK);
+                ok.store(before, Ordering::Release);
+            }
+        }
+        (before, after)
+    }
+    /// Once the other thread's calls succeed, free until a free is not
+    /// refused as in use (the log says which).
+    fn free_between_calls(free: impl Fn(), refused: impl Fn() -> bool, freed: &AtomicBool, ok: &AtomicUsize) {
+        while ok.load(Ordering::Acquire) < 10 {
+            std::thread::yield_now();
+        }
+        loop {
+            free();
+            if !refused() {
+                freed.store(true, Ordering::Release);
+                return;
+            }
+        }
+    }
+    for fmu in FMUS.iter().map(|s| by_name(s.name)) {
+        for me in fmu.kinds() {
+            let vr = fmu.md.select(|v| v.ty == Ty::Real && v.causality == "parameter")[0].vr;
+            for _ in 0..ROUNDS {
+                let inst = fmu.instance(me, "freed under a call");
+                // fmi2GetReal is allowed from initialization on.
+                assert_eq!(inst.setup_experiment(0.0, None), OK);
+                assert_eq!(inst.enter_initialization_mode(), OK);
+                let (c, fmi) = (inst.raw() as usize, &fmu.fmi);
+                let (freed, ok) = (AtomicBool::new(false), AtomicUsize::new(0));
+                let call = || {
+                    let mut v = f64::NAN;
+                    // SAFETY: any component value is allowed; one value reference and one value.
+                    unsafe { (fmi.get_real)(c as Component, &vr, 1, &mut v) }
+                };
+                let (before, after) = std::thread::scope(|s| {
+                    let caller = s.spawn(|| hammer(call, &freed, &ok));
+                    free_between_calls(
+                        // SAFETY: as above.
+                        || unsafe { (fmi.free_instance)(c as Component) },
+                        || inst.log.take().iter().any(|r| r.message.contains("in use")),
+                        &freed,
+                        &ok,
+                    );
+                    caller.join().expect("the calling thread")
+                });
+                assert!(before >= 10 && after == 100, "{}: {before} calls before the free", fmu.spec.name);
+                // Freed here: the instance's own drop must not free again.
+                std::mem::forget(inst);
+            }
+        }
+    }
+    for name in h3::FMI3_FMUS {
+        let fmu = h3::by_name(name);
+        for me in fmu.kinds() {
+            for _ in 0..ROUNDS {
+                let inst = fmu.instance(me);
+                let (c, fmi) = (inst.c as usize, &fmu.fmi);
+                let (freed, ok) = (AtomicBool::new(false), AtomicUsize::new(0));
+                let call = || {
+                    let mut v = f64::NAN;
+                    // SAFETY: any instance value is allowed; one value reference and one value.
+                    unsafe { (fmi.get_float64)(c as h3::I, &h3::TIME_VR, 1, &mut v, 1) }
+                };
+                let (before, after) = std::thread::scope(|s| {
+                    let caller = s.spawn(|| hammer(call, &freed, &ok));
+                    free_between_calls(
+                        // SAFETY: as above.
+                        || unsafe { (fmi.free_instance)(c as h3::I) },
+                        || inst.log.take().iter().any(|r| r.message.contains("in use")),
+                        &freed,
+                        &ok,
+                    );
+                    caller.join().expect("the calling thread")
+                });
+                assert!(before >= 10 && after == 100, "{name}: {before} calls before the free");
+                std::mem::forget(inst);
+            }
+        }
+    }
+}

@@ -1,33 +1,47 @@
-"""Fixtures for the QuarterCar FMU tests.
+"""Fixtures for the FMU tests.
 
-The FMU under test is $QUARTERCAR_FMU (`cargo xtask test` sets it to the
-absolute path of target/fmu/QuarterCar.fmu after building it), defaulting to
-<repo>/target/fmu/QuarterCar.fmu. Nothing is skipped: a missing FMU fails
-every test that needs it, with a message saying how to build it.
+The FMUs are those of fmus.toml (see fmus.py): the FMU `name` is
+$<NAME>_FMU (`cargo xtask test` sets each to the absolute path of
+target/fmu/<name>.fmu after building it), defaulting to
+<repo>/target/fmu/<name>.fmu. The QuarterCar FMU is the fixture `fmu_path`;
+`fmu_file(name, version)` gives any of them. Nothing is skipped: a missing
+FMU fails every test that needs it, with a message saying how to build it.
 """
 
 import os
-import pathlib
 
 import pytest
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
-DEFAULT_FMU = REPO / "target" / "fmu" / "QuarterCar.fmu"
+import fmus
 
 
-@pytest.fixture(scope="session")
-def fmu_path():
-    """Absolute path (str, as fmpy expects) of the packaged FMU."""
-    value = os.environ.get("QUARTERCAR_FMU")
-    path = pathlib.Path(value or DEFAULT_FMU).resolve()
+def packaged_fmu(name, version="2.0"):
+    """Absolute path (str, as fmpy expects) of a packaged FMU of fmus.toml; fails the test if it is missing."""
+    path = fmus.fmu_file(name, version)
     if not path.is_file():
-        source = f"QUARTERCAR_FMU={value}" if value else f"default {DEFAULT_FMU} (QUARTERCAR_FMU not set)"
+        env = fmus.fmu_env(name)
+        value = os.environ.get(env)
+        source = f"{env}={value}" if value else f"default {fmus.fmu_file(name)} ({env} not set)"
+        if version != "2.0":
+            source = f"{path}, the FMI {version} FMU beside {source},"
         pytest.fail(
-            f"QuarterCar FMU not found: {source} does not exist; "
+            f"{name} FMU not found: {source} does not exist; "
             f"run `cargo xtask test`, or build it with `cargo xtask fmu`",
             pytrace=False,
         )
     return str(path)
+
+
+@pytest.fixture(scope="session")
+def fmu_path():
+    """Absolute path (str, as fmpy expects) of the packaged QuarterCar FMU."""
+    return packaged_fmu("QuarterCar")
+
+
+@pytest.fixture(scope="session")
+def fmu_file():
+    """`fmu_file(name, version="2.0")`: the path of a packaged FMU of fmus.toml (see `packaged_fmu`)."""
+    return packaged_fmu
 
 
 @pytest.fixture(scope="session")

@@ -13,6 +13,16 @@ force F_A,i between body and wheel (+ pushes the body up) is an input too.
 The solution is exact for roads that are linear between the sample points
 (first-order hold via the matrix exponential), so a fine grid gives the
 continuous response of any smooth road to its interpolation error.
+
+`simulate_skyhook` closes the loop with a skyhook actuator per corner,
+F_A,i = −c_sky,i·ż_i (ż_i the body corner's velocity), clipped to ±F_max,i
+where F_max,i > 0. The clipped loop is piecewise linear: in each mode (every
+limited corner linear, at +F_max or at −F_max) it is a linear system solved
+exactly as above, and the times where a corner's −c_sky·ż_i reaches ±F_max
+are located inside the grid steps on the exact solution (regula falsi), where
+the mode switches. The force is continuous there (both sides give ±F_max),
+so the switch time's rounding (≤ 1e-15 of the step) enters the state only
+at second order.
 """
 
 import numpy as np
@@ -130,3 +140,125 @@ def simulate(times, road, force=None, body=BODY, corner=None):
         x[k + 1] = Phi @ x[k] + G0 @ u[k] + G1 @ du
     acc = x @ A[7:].T + u @ B[7:].T
     return x[:, :7], x[:, 7:], acc
+
+
+def skyhook_gain(body=BODY, skyhook=None):
+    """4×14: row i gives the unclipped skyhook force −c_sky,i·ż_i from x = [q, q̇]."""
+    c = np.array([s["c_sky"] for s in skyhook])
+    K = np.zeros((4, 14))
+    K[:, 7:10] = -c[:, None] * arms(body)
+    return K
+
+
+def _exact_at(A, B, x, u, udot, d):
+    """x(d) of ẋ = A x + B u(t), u(t) = u + udot·t, from x(0) = x (the
+    augmented matrix exponential, for an arbitrary d)."""
+    n, m = B.shape
+    M = np.zeros((n + 2 * m, n + 2 * m))
+    M[:n, :n] = A
+    M[:n, n:n + m] = B
+    M[n:n + m, n + m:] = np.eye(m)
+    return (scipy.linalg.expm(M * d) @ np.concatenate([x, u, udot]))[:n]
+
+
+def simulate_skyhook(times, road, skyhook, body=BODY, corner=None):
+    """The closed loop F_A,i = clip(−c_sky,i·ż_i, ±F_max,i) (no clipping where
+    F_max,i = 0) on a uniform grid, roads as in `simulate`; skyhook is one
+    dict(c_sky=..., F_max=...) per corner. Returns q, q̇, q̈ (N, 7), the
+    actuator forces F (N, 4) at the samples, and the switch times (one
+    (t, corner, new mode) per located switch; mode 0 linear, ±1 at ±F_max)."""
+    times = np.asarray(times, dtype=float)
+    h = times[1] - times[0]
+    if not np.allclose(np.diff(times), h, rtol=1e-9, atol=0):
+        raise ValueError("simulate_skyhook needs a uniform grid")
+    road = np.asarray(road, dtype=float)
+    A, B = state_space(body, corner)
+    K = skyhook_gain(body, skyhook)
+    f_max = np.array([s["F_max"] for s in skyhook], dtype=float)
+    limited = [i for i in range(4) if f_max[i] > 0.0]
+    BF = B[:, 8:12]
+    systems = {}
+
+    def system(mode):
+        """(A_s, f_s, Φ, Γ0, Γ1) of a mode: corner i linear (0) or at mode_i·F_max,i."""
+        if mode not in systems:
+            lin = np.diag([1.0 if mi == 0 else 0.0 for mi in mode])
+            As = A + BF @ lin @ K
+            fs = np.array([mi * fm for mi, fm in zip(mode, f_max)])
+            systems[mode] = (As, fs, *foh(As, B, h))
+        return systems[mode]
+
+    def guards(mode, x):
+        """≥ 0 while the mode holds: per limited corner (and side), (corner, next mode, value)."""
+        f = K @ x
+        out = []
+        for i in limited:
+            if mode[i] == 0:
+                out += [(i, 1, f_max[i] - f[i]), (i, -1, f[i] + f_max[i])]
+            else:
+                out.append((i, 0, mode[i] * (f[i] - mode[i] * f_max[i])))
+        return out
+
+    def least(mode, x):
+        return min((g for _, _, g in guards(mode, x)), default=np.inf)
+
+    rate = np.vstack([np.diff(road, axis=0) / h, np.zeros((1, 4))])
+    x = np.zeros((len(times), 14))
+    mode = (0, 0, 0, 0)
+    switches = []
+    for k in range(len(times) - 1):
+        slope = rate[k]
+        udot = np.concatenate([slope, np.zeros(8)])
+        xa, tau = x[k], 0.0
+        while True:
+            As, fs, Phi, G0, G1 = system(mode)
+            ua = np.concatenate([road[k] + slope * tau, slope, fs])
+            if tau == 0.0:
+                du = np.concatenate([road[k + 1] - road[k], np.zeros(8)])
+                xb = Phi @ xa + G0 @ ua + G1 @ du
+            else:
+                xb = _exact_at(As, B, xa, ua, udot, h - tau)
+            if least(mode, xb) >= 0.0:
+                break
+            # The first zero of the least guard on (0, h − tau], by regula
+            # falsi (Illinois): lo where the mode holds, hi where it does not.
+            lo, hi, x_hi = 0.0, h - tau, xb
+            g_lo, g_hi, kept = least(mode, xa), least(mode, xb), 0
+            for _ in range(100):
+                if hi - lo <= 1e-15 * h:
+                    break
+                mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+                if not lo < mid < hi:
+                    mid = 0.5 * (lo + hi)
+                    if not lo < mid < hi:
+                        break
+                x_mid = _exact_at(As, B, xa, ua, udot, mid)
+                g_mid = least(mode, x_mid)
+                if g_mid >= 0.0:
+                    lo, g_lo = mid, g_mid
+                    kept = kept + 1 if kept > 0 else 1
+                    if kept > 1:
+                        g_hi *= 0.5
+                else:
+                    hi, x_hi, g_hi = mid, x_mid, g_mid
+                    kept = kept - 1 if kept < 0 else -1
+                    if kept < -1:
+                        g_lo *= 0.5
+            crossed = [(i, nxt) for i, nxt, g in guards(mode, x_hi) if g < 0.0]
+            new = list(mode)
+            for i, nxt in crossed:
+                new[i] = nxt
+            mode = tuple(new)
+            tau += hi
+            xa = x_hi
+            switches.append((times[k] + tau, [i for i, _ in crossed], mode))
+            if tau >= h:
+                xb = xa
+                break
+        x[k + 1] = xb
+    force = x @ K.T
+    for i in limited:
+        force[:, i] = np.clip(force[:, i], -f_max[i], f_max[i])
+    u = np.hstack([road, rate, force])
+    acc = x @ A[7:].T + u @ B[7:].T
+    return x[:, :7], x[:, 7:], acc, force, switches

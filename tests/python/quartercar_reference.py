@@ -82,6 +82,10 @@ VR = {
     "y_B": 12,
     "v_B": 13,
     "F_B": 34,
+    # the total tyre force (static + dynamic)
+    "wheelLoad": 35,
+    # extra static load on the corner
+    "F_load": 44,
 }
 OUTPUT_VRS = [VR[n] for n in OUTPUTS]
 
@@ -94,7 +98,9 @@ METRIC_VRS = [VR[n] for n in METRICS]
 EXTRA_OUTPUTS = ["y_road", "contact"] + METRICS
 # the suspension force on the body (a vehicle corner's output)
 CORNER_OUTPUTS = ["F_B"]
-ALL_OUTPUTS = OUTPUTS + EXTRA_OUTPUTS + CORNER_OUTPUTS
+# the total tyre force, see wheel_load
+LOAD_OUTPUTS = ["wheelLoad"]
+ALL_OUTPUTS = OUTPUTS + EXTRA_OUTPUTS + CORNER_OUTPUTS + LOAD_OUTPUTS
 # The Real outputs (everything but the Boolean `contact`), for Jacobians.
 REAL_OUTPUTS = OUTPUTS + ["y_road"] + METRICS
 REAL_OUTPUT_VRS = [VR[n] for n in REAL_OUTPUTS]
@@ -385,7 +391,17 @@ MODES = [(contact, stop) for contact in (True, False) for stop in ("free", "exte
 
 
 def static_tire_load(p):
-    return (p["m_A"] + p["m_R"]) * p["g"]
+    """(m_A + m_R) g + F_load: F_load is a constant downward force on the body."""
+    return (p["m_A"] + p["m_R"]) * p["g"] + p.get("F_load", 0.0)
+
+
+def wheel_load(p, tire_force, contact=True):
+    """wheelLoad: the total tyre force F_static + F_tyre in contact, 0 in the
+    air. The static load is (m_A + m_R) g in every configuration: with
+    bodyFixed the body is held at its equilibrium, so the suspension still
+    carries its weight to the wheel; with bodyExternal m_A is the body's share
+    on this corner."""
+    return np.where(contact, static_tire_load(p) + np.asarray(tire_force, dtype=float), 0.0)
 
 
 def f_b_row(p, stop="free"):

@@ -3,8 +3,6 @@ forces, against an independent exact solution: the 6-state continuous model
 written here from the equations of motion and discretized by scipy's
 matrix exponential (zero-order hold), and in Model Exchange against CVode."""
 
-import os
-import pathlib
 
 import numpy as np
 import pytest
@@ -12,9 +10,9 @@ import scipy.linalg
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-BODY = pathlib.Path(
-    os.environ.get("BODY_FMU") or pathlib.Path(__file__).resolve().parents[2] / "target" / "fmu" / "Body.fmu"
-)
+import fmus
+
+BODY = fmus.fmu_file("Body")
 CORNERS = ["FL", "FR", "RL", "RR"]
 # The documented defaults (modelDescription.xml start values).
 P = dict(m_B=1400.0, I_pitch=2500.0, I_roll=500.0, l_f=1.157, l_r=1.543, track_f=1.55, track_r=1.55)

@@ -87,6 +87,7 @@ def hybrid_reference(start_values, times, overrides=None):
     integrated mode by mode (DOP853, rtol 1e-13, atol 1e-15) with terminal
     events on the switching functions and restarts at the road breakpoints."""
     p = params(**(overrides or {}))
+    F_static = static_tire_load(p)
     mA, mR, cA, dA, cR, dR = (p[k] for k in ("m_A", "m_R", "c_A", "d_A", "c_R", "d_R"))
     lift_off = start_values.get("tireLiftOff", False)
     limit = start_values.get("travelLimit", 0.0)
@@ -103,7 +104,7 @@ def hybrid_reference(start_values, times, overrides=None):
                 coupling += c_stop * (travel - limit)
             elif stop == "compression":
                 coupling += c_stop * (travel + limit)
-            tyre = -cR * (y_r - r) - dR * (v_r - rd) if contact else -F_STATIC
+            tyre = -cR * (y_r - r) - dR * (v_r - rd) if contact else -F_static
             return [v_a, -coupling / mA, v_r, (coupling + tyre) / mR]
 
         return f
@@ -113,9 +114,9 @@ def hybrid_reference(start_values, times, overrides=None):
         gs = []
         if lift_off:
             if contact:
-                gs.append(("contact", lambda t, x: F_STATIC - cR * (x[2] - road(t)[0]) - dR * (x[3] - road(t)[1])))
+                gs.append(("contact", lambda t, x: F_static - cR * (x[2] - road(t)[0]) - dR * (x[3] - road(t)[1])))
             else:
-                gs.append(("contact", lambda t, x: (x[2] - road(t)[0]) - F_STATIC / cR))
+                gs.append(("contact", lambda t, x: (x[2] - road(t)[0]) - F_static / cR))
         if limit > 0:
             if stop == "free":
                 gs.append(("extension", lambda t, x: limit - (x[0] - x[2])))

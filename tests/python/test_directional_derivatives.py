@@ -254,7 +254,7 @@ def test_me_rebuilds_A_B_C_D_in_every_contact_mode(make_model, config, mode):
 # ModelStructure: declared dependencies against the rebuilt Jacobian
 
 # Unknowns with a directional derivative: the Real outputs and the derivatives.
-REAL_UNKNOWNS = REAL_OUTPUT_VRS + DERIVATIVE_VRS + [VR["F_B"]]
+REAL_UNKNOWNS = REAL_OUTPUT_VRS + DERIVATIVE_VRS + [VR["F_B"], VR["wheelLoad"]]
 # The body's motion, inputs of a vehicle corner (bodyExternal).
 BODY_INPUTS = ["y_B", "v_B"]
 BODY_INPUT_VRS = [VR[n] for n in BODY_INPUTS]
@@ -342,18 +342,18 @@ def test_dependencies_are_exact_for_generic_parameters(make_model, model_descrip
 
 def test_dependencies_at_default_parameters(make_model, model_description):
     # The default tyre damping is d_R = 0, so tireForce = -c_R (y_R - y_S) -
-    # d_R v_R has a zero coefficient on v_R at the defaults. ModelStructure
+    # d_R v_R (and wheelLoad, its total) has a zero coefficient on v_R at the defaults. ModelStructure
     # still declares v_R (kind "discrete": d_R may change, and the tyre term
     # vanishes in the air; FMI 2.0 allows a declared dependency to be
-    # numerically zero). That is the only difference.
+    # numerically zero). Those are the only differences.
     deps = declared_real(model_description)
     nonzero = union(structural(make_model, {}), structural(make_model, CORNER))
     diff = {(name_of(u), name_of(k)) for u in deps for k in deps[u] ^ nonzero[u]}
-    assert diff == {("tireForce", "v_R")}, diff
+    assert diff == {("tireForce", "v_R"), ("wheelLoad", "v_R")}, diff
 
 
 def reference_jacobian(p, mode):
-    """Rows: REAL_UNKNOWNS (9 outputs, y_road, 4 metrics, 4 derivatives, F_B);
+    """Rows: REAL_UNKNOWNS (9 outputs, y_road, 4 metrics, 4 derivatives, F_B, wheelLoad);
     columns: inputs, body inputs, then states (x order), from the mode's
     reference model. With bodyExternal the body states are the body inputs:
     their columns move to y_B, v_B."""
@@ -362,7 +362,9 @@ def reference_jacobian(p, mode):
     road = np.zeros((1, 6))
     road[0, 0] = 1.0  # y_road = y_S (no built-in profile): constant 1
     metrics = np.zeros((4, 6))
-    J = np.block([[D, C], [road], [metrics], [B, A], [fb_d[None, :], fb_c[None, :]]])
+    # wheelLoad: the tireForce row (its constant, the static load, has no partial)
+    load = np.concatenate([D[8], C[8]])[None, :]
+    J = np.block([[D, C], [road], [metrics], [B, A], [fb_d[None, :], fb_c[None, :]], [load]])
     J = np.hstack([J[:, :2], np.zeros((J.shape[0], 2)), J[:, 2:]])
     if p.get("bodyExternal"):
         J[:, 2:4], J[:, 4:6] = J[:, 4:6].copy(), 0.0

@@ -26,6 +26,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
+import fmus
 from quartercar_reference import OUTPUTS, SEED, VR, params, seed_step, simulate
 from test_contact import hybrid_reference
 
@@ -73,9 +74,9 @@ def cs(path, start_values, interval=1e-3, stop_time=1.0, output=None, **kw):
 # Validation
 
 
-@pytest.mark.parametrize("name", ["QuarterCar", "Skyhook"])
-def test_fmi3_fmus_validate_clean(fmi3_dir, name):
-    path = str(fmi3_dir / f"{name}.fmu")
+@pytest.mark.parametrize("name", fmus.names("3.0"))
+def test_fmi3_fmus_validate_clean(fmu_file, name):
+    path = fmu_file(name, "3.0")
     assert validate_fmu(path) == []
     md = read_model_description(path, validate=True)
     assert md.fmiVersion == "3.0"
@@ -314,23 +315,40 @@ def test_intermediate_update_sees_each_event_and_can_return_early(car3_unzipped)
 
 
 def test_adjoint_is_the_transposed_directional_derivative(car3_unzipped):
+    # Parameters of this test (none at its default), so the Jacobian below is this test's own.
+    p = {"m_A": 300.0, "m_R": 40.0, "c_A": 25000.0, "d_A": 1800.0, "c_R": 180000.0, "d_R": 350.0}
     slave = make_slave(car3_unzipped)
+    slave.setFloat64([VR[n] for n in p], list(p.values()))
     slave.setFloat64([VR["y_S"]], [0.03])
     slave.enterInitializationMode(startTime=0.0)
     slave.exitInitializationMode()
     slave.doStep(0.0, 0.01)
     unknowns = [VR[n] for n in ["a_A", "a_R", "tireForce", "suspensionTravel"]]
     knowns = [VR[n] for n in ["y_S", "F_A"] + STATES]
-    J = np.array([slave.getDirectionalDerivative(unknowns, knowns, list(np.eye(len(knowns))[j]))
-                  for j in range(len(knowns))]).T
-    p = params()
-    # a few entries from the equations of motion: the tyre force -c_R (y_R - y_S)
-    assert J[2, 0] == pytest.approx(p["c_R"]) and J[2, knowns.index(VR["y_R"])] == pytest.approx(-p["c_R"])
-    assert J[3].tolist() == [0, 0, 1, 0, -1, 0]
+    mA, mR, cA, dA, cR, dR = (p[n] for n in ["m_A", "m_R", "c_A", "d_A", "c_R", "d_R"])
+    # The rows of C and D for these outputs, written out from the equations of motion
+    # (columns y_S, F_A, y_A, v_A, y_R, v_R):
+    #   m_A a_A = -c_A (y_A - y_R) - d_A (v_A - v_R) + F_A
+    #   m_R a_R =  c_A (y_A - y_R) + d_A (v_A - v_R) - c_R (y_R - y_S) - d_R (v_R - der(y_S)) - F_A
+    #   tireForce = -c_R (y_R - y_S) - d_R (v_R - der(y_S)),  suspensionTravel = y_A - y_R
+    J = np.array([
+        [0.0, 1 / mA, -cA / mA, -dA / mA, cA / mA, dA / mA],
+        [cR / mR, -1 / mR, cA / mR, dA / mR, -(cA + cR) / mR, -(dA + dR) / mR],
+        [cR, 0.0, 0.0, 0.0, -cR, -dR],
+        [0.0, 0.0, 1.0, 0.0, -1.0, 0.0],
+    ])
+    # The FMU's directional derivatives are these rows (each a quotient or a parameter: to 1 ulp).
+    for j in range(len(knowns)):
+        column = slave.getDirectionalDerivative(unknowns, knowns, list(np.eye(len(knowns))[j]))
+        np.testing.assert_allclose(column, J[:, j], rtol=2.3e-16, atol=0, err_msg=f"column {j}")
+    # The adjoint is J's transpose applied to the seed, J written out above (not the FMU's).
     seed = [0.3, -1.0, 2.0, 0.5]
     # (fmpy's default nSensitivity is len(unknowns); the adjoint's is len(knowns).)
     adjoint = slave.getAdjointDerivative(unknowns, knowns, seed, nSensitivity=len(knowns))
-    np.testing.assert_allclose(adjoint, J.T @ np.array(seed), rtol=1e-15, atol=0)
+    expected = J.T @ np.array(seed)
+    # Four products summed in some order: a few ulps of the largest term.
+    scale = np.abs(J.T) @ np.abs(np.array(seed))
+    assert np.all(np.abs(np.array(adjoint) - expected) <= 8 * np.finfo(float).eps * scale), (adjoint, expected)
     slave.terminate()
     slave.freeInstance()
 

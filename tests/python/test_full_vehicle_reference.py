@@ -75,3 +75,71 @@ def test_the_modes_are_stable_and_where_a_passenger_car_has_them():
     k = sum(c["c_A"] * c["c_R"] / (c["c_A"] + c["c_R"]) for c in fv.corners())
     f_heave = np.sqrt(k / fv.BODY["m_B"]) / (2 * np.pi)
     assert abs(dict((n, f) for n, f, _ in m)["heave"] / f_heave - 1) < 0.1
+
+
+# The skyhook loop (simulate_skyhook): F_A,i = clip(−c_sky,i·ż_i, ±F_max,i)
+
+
+def _bumpy_roads(t):
+    """Four different smooth roads (heave, pitch and roll all excited)."""
+    bump = lambda t0, a: a * np.sin(np.pi * np.clip((t - t0) / 0.25, 0, 1)) ** 2  # noqa: E731
+    return np.column_stack([bump(0.1, 0.05), bump(0.2, -0.03), bump(0.235, 0.04), bump(0.4, 0.02)])
+
+
+def _ode_reference(t, road, skyhook, corner):
+    """The same loop integrated by scipy's DOP853 (tolerance 1e-12, at most
+    one grid step per step), the clipping evaluated in the right-hand side:
+    an independent solution of the equations."""
+    from scipy.integrate import solve_ivp
+
+    A, B = fv.state_space(fv.BODY, corner)
+    K = fv.skyhook_gain(fv.BODY, skyhook)
+    f_max = np.array([s["F_max"] for s in skyhook])
+    limited = f_max > 0.0
+    h = t[1] - t[0]
+    slope = np.vstack([np.diff(road, axis=0) / h, np.zeros((1, 4))])
+
+    def rhs(tt, x):
+        k = min(int(tt / h), len(t) - 2)
+        f = K @ x
+        f[limited] = np.clip(f[limited], -f_max[limited], f_max[limited])
+        return A @ x + B @ np.concatenate([road[k] + slope[k] * (tt - t[k]), slope[k], f])
+
+    sol = solve_ivp(rhs, (t[0], t[-1]), np.zeros(14), method="DOP853", t_eval=t, rtol=1e-12, atol=1e-15, max_step=h)
+    assert sol.success
+    return sol.y.T[:, :7]
+
+
+def test_the_skyhook_loop_with_a_force_limit_is_the_odes_solution():
+    # A tyre damper and a limited actuator at the front left, unlimited
+    # elsewhere; roads linear between samples 5 ms apart (the reference is
+    # exact for any grid; a coarse one keeps the ODE solver's kinks few).
+    corner = [dict(fv.FRONT, d_R=400.0), fv.FRONT, fv.REAR, fv.REAR]
+    skyhook = [dict(c_sky=2000.0, F_max=150.0)] + [dict(c_sky=2000.0, F_max=0.0)] * 3
+    t = np.arange(141) * 5e-3
+    road = _bumpy_roads(t)
+    q, _, _, force, switches = fv.simulate_skyhook(t, road, skyhook, corner=corner)
+    # the case clips, more than once, and only where it may
+    assert np.mean(np.abs(force[:, 0]) >= 150.0 * (1 - 1e-12)) > 0.3
+    assert len(switches) >= 4 and all(s[1] == [0] for s in switches), switches
+    assert np.max(np.abs(force[:, 1:])) > 150.0
+    ode = _ode_reference(t, road, skyhook, corner)
+    scale = np.abs(q).max(axis=0)
+    assert np.all(np.abs(q - ode).max(axis=0) <= 1e-9 * scale), np.abs(q - ode).max(axis=0) / scale
+
+
+def test_an_unreached_limit_is_the_linear_loop_and_c_sky_0_is_the_passive_car():
+    t = grid(1.0)
+    road = _bumpy_roads(t)
+    free = [dict(c_sky=2000.0, F_max=0.0)] * 4
+    far = [dict(c_sky=2000.0, F_max=1e9)] * 4
+    q_free, _, _, _, sw_free = fv.simulate_skyhook(t, road, free)
+    q_far, _, _, _, sw_far = fv.simulate_skyhook(t, road, far)
+    assert sw_free == [] and sw_far == []
+    assert np.array_equal(q_free, q_far)
+    q_passive, _, _, f0, _ = fv.simulate_skyhook(t, road, [dict(c_sky=0.0, F_max=0.0)] * 4)
+    q_open, _, _ = fv.simulate(t, road)
+    assert np.all(f0 == 0.0)
+    assert np.abs(q_passive - q_open).max() <= 1e-14 * np.abs(q_open).max()
+    # the skyhook damps the body: less heave than the passive car
+    assert np.abs(q_free[:, 0]).max() < 0.9 * np.abs(q_open[:, 0]).max()

@@ -33,13 +33,13 @@ def test_model_structure_outputs_are_exactly_the_sixteen_outputs(model_descripti
     assert md.coSimulation is not None and md.modelExchange is not None
     assert md.coSimulation.modelIdentifier == md.modelExchange.modelIdentifier == "QuarterCar"
     assert md.coSimulation.canHandleVariableCommunicationStepSize is True
-    # the nine linear outputs, then y_road, contact, the four metrics and F_B
-    assert len(ALL_OUTPUTS) == 16
+    # the nine linear outputs, then y_road, contact, the four metrics, F_B and wheelLoad
+    assert len(ALL_OUTPUTS) == 17
     assert [u.variable.name for u in md.outputs] == ALL_OUTPUTS
     assert sorted(v.name for v in md.modelVariables if v.causality == "output") == sorted(ALL_OUTPUTS)
     # every output is an initial unknown as well, and so is every state
     # derivative (listed in variable-index order: the nine outputs 11..19, the
-    # derivatives 20..23, then the outputs 36..41 and 45)
+    # derivatives 20..23, then the outputs 36..41, 45 and 46)
     derivatives = ["der(y_A)", "der(v_A)", "der(y_R)", "der(v_R)"]
     assert [u.variable.name for u in md.initialUnknowns] == OUTPUTS + derivatives + ALL_OUTPUTS[len(OUTPUTS) :]
     assert [u.variable.name for u in md.derivatives] == derivatives

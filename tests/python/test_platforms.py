@@ -15,6 +15,8 @@ import fmpy.validation
 import pytest
 from lxml import etree
 
+import fmus
+
 # The FMI 2.0.4 folder, the FMI 3.0 tuple, the binary's suffix and the file's leading bytes.
 PLATFORMS = {
     "linux64": ("x86_64-linux", ".so", b"\x7fELF"),
@@ -23,8 +25,8 @@ PLATFORMS = {
 }
 # ELF e_machine (offset 18, little endian): x86-64 62, AArch64 183; PE machine 0x8664.
 ELF_MACHINE = {"linux64": 62, "aarch64-linux": 183}
-# Every FMU `cargo xtask fmu` writes: (model identifier, FMI version).
-FMUS = [("QuarterCar", "2.0"), ("Skyhook", "2.0"), ("Body", "2.0"), ("QuarterCar", "3.0"), ("Skyhook", "3.0")]
+# Every FMU `cargo xtask fmu` writes (fmus.toml): (model identifier, FMI version).
+FMUS = [(name, version) for version in ("2.0", "3.0") for name in fmus.names(version)]
 
 
 def folder(platform, version):
@@ -33,12 +35,9 @@ def folder(platform, version):
 
 
 @pytest.fixture(scope="session", params=FMUS, ids=[f"{m}-{v}" for m, v in FMUS])
-def fmu(request, fmu_path):
+def fmu(request, fmu_file):
     identifier, version = request.param
-    here = pathlib.Path(fmu_path).parent
-    path = here / f"{identifier}.fmu" if version == "2.0" else here / "fmi3" / f"{identifier}.fmu"
-    assert path.is_file(), f"{path} is missing; run `cargo xtask fmu`"
-    return identifier, version, str(path)
+    return identifier, version, fmu_file(identifier, version)
 
 
 def binaries(path):
@@ -88,9 +87,9 @@ def test_the_archive_holds_one_binary_per_platform_and_nothing_else(fmu):
 
 def test_an_fmi3_fmu_holds_the_binaries_of_its_fmi2_twin():
     # One library exports both interfaces: the FMI 3.0 FMU packs the same bytes.
-    here = pathlib.Path(__file__).resolve().parents[2] / "target" / "fmu"
-    for identifier in ("QuarterCar", "Skyhook"):
-        two, three = binaries(here / f"{identifier}.fmu"), binaries(here / "fmi3" / f"{identifier}.fmu")
+    assert "QuarterCar" in fmus.names("3.0")
+    for identifier in fmus.names("3.0"):
+        two, three = binaries(fmus.fmu_file(identifier)), binaries(fmus.fmu_file(identifier, "3.0"))
         for platform, (tuple_, suffix, _) in PLATFORMS.items():
             a = two[f"binaries/{platform}/{identifier}{suffix}"]
             assert a == three[f"binaries/{tuple_}/{identifier}{suffix}"], (identifier, platform)

@@ -2,8 +2,6 @@
 a closed loop with QuarterCar.fmu (co-simulation against the monolithic,
 exactly discretized closed-loop system)."""
 
-import os
-import pathlib
 
 import numpy as np
 import pytest
@@ -13,11 +11,10 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
+import fmus
 import quartercar_reference as ref
 
-SKYHOOK = pathlib.Path(
-    os.environ.get("SKYHOOK_FMU") or pathlib.Path(__file__).resolve().parents[2] / "target" / "fmu" / "Skyhook.fmu"
-)
+SKYHOOK = fmus.fmu_file("Skyhook")
 VR = {"c_sky": 1, "F_max": 2, "v_A": 10, "v_R": 11, "F_A": 20}
 
 

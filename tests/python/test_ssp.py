@@ -1,5 +1,5 @@
-"""The SSP 1.0 systems of `cargo xtask ssp` (target/ssp/; ActiveSuspensionFMI3 is
-ActiveSuspension with the FMI 3.0 FMUs), checked against the
+"""The SSP 1.0 systems of `cargo xtask ssp` (target/ssp/; ActiveSuspensionFMI3 and
+FullVehicleFMI3 are ActiveSuspension and FullVehicle with the FMI 3.0 FMUs), checked against the
 SSP schemas and run by four real co-simulation masters installed from PyPI
 (fmpy's SSP simulation, OSP libcosimpy, ecospy, an FMU Container built by
 fmu_manipulation_toolbox and run by fmpy).
@@ -22,8 +22,13 @@ sys.path.insert(0, str(REPO / "scripts"))
 
 import ssp_masters as sm  # noqa: E402
 
-FULL_SYSTEMS = ["FullVehicle", "ActiveFullVehicle", "FullVehicleBump"]
+FULL_SYSTEMS = ["FullVehicle", "FullVehicleFMI3", "ActiveFullVehicle", "FullVehicleBump"]
 SYSTEMS = ["ActiveSuspension", "ActiveSuspensionFMI3", "HalfCarHeave", *FULL_SYSTEMS]
+# Each FMI 3.0 system, the FMI 2.0 system it repeats, and its FMUs.
+FMI3_SYSTEMS = {
+    "ActiveSuspensionFMI3": ("ActiveSuspension", ["resources/QuarterCar.fmu", "resources/Skyhook.fmu"]),
+    "FullVehicleFMI3": ("FullVehicle", ["resources/Body.fmu", "resources/QuarterCar.fmu"]),
+}
 MASTERS = list(sm.MASTERS)
 # ActiveSuspensionFMI3 (the same system with the FMI 3.0 FMUs), master by master:
 # ecos and the FMU Container import FMI 3.0; fmpy's SSP simulation and libcosim do not.
@@ -197,16 +202,18 @@ def test_half_car_instances_take_their_own_parameter_sets(ssp_dir, master):
 FMI3_TUPLES = {"x86_64-linux", "x86_64-windows", "aarch64-linux"}
 
 
-def test_the_fmi3_system_holds_only_fmi3_fmus(ssp_dir):
-    """Every component of ActiveSuspensionFMI3 is an FMI 3.0 FMU with no FMI 2.0
+@pytest.mark.parametrize("system", list(FMI3_SYSTEMS))
+def test_the_fmi3_system_holds_only_fmi3_fmus(ssp_dir, system):
+    """Every component of an FMI 3.0 system is an FMI 3.0 FMU with no FMI 2.0
     binary, so a master that runs it imports FMI 3.0; the system and its
-    parameter sets are ActiveSuspension's."""
+    parameter sets are its FMI 2.0 system's."""
     from lxml import etree
     import io
 
-    with zipfile.ZipFile(sm.ssp_path("ActiveSuspensionFMI3")) as z:
+    twin, expected = FMI3_SYSTEMS[system]
+    with zipfile.ZipFile(sm.ssp_path(system)) as z:
         fmus = [n for n in z.namelist() if n.endswith(".fmu")]
-        assert sorted(fmus) == ["resources/QuarterCar.fmu", "resources/Skyhook.fmu"], fmus
+        assert sorted(fmus) == expected, fmus
         for n in fmus:
             with zipfile.ZipFile(io.BytesIO(z.read(n))) as f:
                 md = etree.fromstring(f.read("modelDescription.xml"))
@@ -214,11 +221,11 @@ def test_the_fmi3_system_holds_only_fmi3_fmus(ssp_dir):
                 binaries = {p.split("/")[1] for p in f.namelist() if p.startswith("binaries/") and p.count("/") > 1}
                 # FMI 3.0 platform tuples only (docs/platforms.md), the host's among them.
                 assert "x86_64-linux" in binaries and binaries <= FMI3_TUPLES, (n, binaries)
-    assert sm.read_system(sm.ssp_path("ActiveSuspensionFMI3")) == sm.read_system(sm.ssp_path("ActiveSuspension"))
+    assert sm.read_system(sm.ssp_path(system)) == sm.read_system(sm.ssp_path(twin))
 
 
 @pytest.mark.parametrize("master", FMI3_MASTERS)
-def test_the_fmi3_system_gives_the_fmi2_systems_results(ssp_dir, master):
+def test_the_fmi3_active_suspension_gives_the_fmi2_systems_results(ssp_dir, master):
     """The same master on the FMI 3.0 and the FMI 2.0 system: bit-identical
     signals, with the controller on and off (so every check of the FMI 2.0
     system above holds for the FMI 3.0 one)."""
@@ -283,6 +290,8 @@ def test_full_vehicle_parameter_sets(ssp_dir):
         assert comps["body"] == ("resources/Body.fmu", fvr.BODY), name
         delay = (fvr.BODY["l_f"] + fvr.BODY["l_r"]) / 20.0
         for c, ref in zip(fvr.CORNERS, fvr.corners()):
+            if name == "ActiveFullVehicle" and c == sm.ACTIVE_CORNER:
+                ref = dict(ref, d_R=sm.ACTIVE_CORNER_D_R)
             src, p = comps[c]
             assert src == "resources/QuarterCar.fmu" and p["bodyExternal"] is True, (name, c)
             assert {k: p[k] for k in ref} == ref, (name, c)
@@ -293,6 +302,11 @@ def test_full_vehicle_parameter_sets(ssp_dir):
             assert comps["FL"][1]["roadType"] == comps["RL"][1]["roadType"] == 4 and comps["FR"][1]["roadType"] == 0
     skyhooks = [c for c, src, _ in sm.read_system(sm.ssp_path("ActiveFullVehicle")) if src == "resources/Skyhook.fmu"]
     assert sorted(skyhooks) == [f"sky_{c}" for c in sorted(fvr.CORNERS)]
+    # One corner with a tyre damper and a force limit, the others without.
+    assert sm.full_vehicle_skyhooks("ActiveFullVehicle") == [
+        {"c_sky": 2000.0, "F_max": sm.ACTIVE_CORNER_F_MAX if c == sm.ACTIVE_CORNER else 0.0} for c in fvr.CORNERS
+    ]
+    assert sm.ACTIVE_CORNER_D_R > 0.0 and sm.ACTIVE_CORNER_F_MAX > 0.0
 
 
 def test_full_vehicle_reference_road_excites_heave_pitch_and_roll(ssp_dir):
@@ -327,3 +341,77 @@ def test_full_vehicle_rms_accelerations_match_the_7dof_reference(ssp_dir, master
     print(f"{master}: RMS at h = {sm.FULL_RMS_H}: {got} vs {want}")
     for m in sm.FULL_MOTIONS:
         assert got[m] == pytest.approx(want[m], rel=0.02), (m, got, want)
+
+
+# ActiveFullVehicle: a Skyhook per corner, the front-left corner with a tyre
+# damper (d_R > 0) and its force limited (F_max > 0)
+
+# The masters that run ActiveFullVehicle (13 FMUs, four step sizes): the two
+# system-level masters; fmpy's SSP simulation and the FMU Container run the
+# same components in FullVehicle and the Skyhook in ActiveSuspension above.
+ACTIVE_MASTERS = ["libcosim", "ecos"]
+
+
+@pytest.fixture(scope="module")
+def active_reference(ssp_dir):
+    """The 7-DOF reference of ActiveFullVehicle on the convergence grid."""
+    return sm.full_vehicle_reference("ActiveFullVehicle", min(sm.STEPS) / sm.FULL_REF_DIVISIONS, sm.FULL_T)
+
+
+def test_the_active_full_vehicle_saturates_part_of_the_time(active_reference):
+    """The case checks the limit: in the reference the limited actuator sits at
+    ±F_max for a good part of the run and leaves it again, many times."""
+    _, _, _, force, switches = active_reference
+    k = sm.fvr.CORNERS.index(sm.ACTIVE_CORNER)
+    at_limit = np.mean(np.abs(force[:, k]) >= sm.ACTIVE_CORNER_F_MAX * (1 - 1e-12))
+    assert 0.2 < at_limit < 0.8, at_limit
+    assert len([s for s in switches if k in s[1]]) >= 10, switches
+    # the unlimited corners are never clipped
+    assert all(s[1] == [k] for s in switches), switches
+
+
+@pytest.mark.parametrize("master", ACTIVE_MASTERS)
+def test_active_full_vehicle_converges_to_the_7dof_reference(ssp_dir, master, active_reference):
+    """Error and order as for FullVehicle: each halving of h at least nearly
+    halves the error (order >= MIN_ORDER) in heave, pitch, roll and the
+    limited corner's wheel displacement, the error
+    at 0.5 ms is below 2 % of the motion's peak, the RMS accelerations within
+    2 %. The reference is exact (clipping located in time), so a model
+    difference (d_R, F_max, the clipping) would stop the error falling with h."""
+    master_available(master)
+    r = sm.full_active(master)
+    print(f"{master}: errors {r['errors']}, orders {r['orders']}, peaks {r['peaks']}, rms {r['rms']}")
+    assert len(r["errors"]) == 4  # heave, pitch, roll and the limited corner's wheel
+    for s, e in r["errors"].items():
+        assert all(p >= MIN_ORDER for p in r["orders"][s]), (s, e, r["orders"][s])
+        assert e[-1] < 0.02 * r["peaks"][s], (s, e, r["peaks"][s])
+    for m in sm.FULL_MOTIONS:
+        got, want = r["rms"][m]
+        assert got == pytest.approx(want, rel=0.02), (m, got, want)
+    # The co-simulated Skyhook clips at F_max as the reference does.
+    f = np.abs(r["force"])
+    assert np.max(f) == sm.ACTIVE_CORNER_F_MAX, np.max(f)
+    at_limit, ref_at_limit = np.mean(f == sm.ACTIVE_CORNER_F_MAX), np.mean(np.abs(r["reference_force"]) >= sm.ACTIVE_CORNER_F_MAX * (1 - 1e-12))
+    assert at_limit == pytest.approx(ref_at_limit, abs=0.02), (at_limit, ref_at_limit)
+
+
+# FullVehicleFMI3: the full vehicle with the FMI 3.0 Body and corners
+
+
+@pytest.mark.parametrize("master", FMI3_MASTERS)
+def test_full_vehicle_fmi3_matches_the_7dof_reference_and_the_fmi2_system(ssp_dir, master):
+    """The masters that import FMI 3.0 run FullVehicleFMI3: its RMS heave,
+    pitch and roll accelerations are the 7-DOF reference's within 2 %, as
+    FullVehicle's are, and every signal is FullVehicle's in the same master,
+    bit for bit."""
+    master_available(master)
+    signals = [f"body.{m}" for m in sm.FULL_MOTIONS] + [f"body.{m}Acc" for m in sm.FULL_MOTIONS] + ["FL.F_B", "RR.F_B"]
+    three = sm.MASTERS[master](sm.ssp_path("FullVehicleFMI3"), sm.FULL_RMS_H, sm.FULL_RMS_T, signals)
+    got, want = sm.full_rms(master, system="FullVehicleFMI3", result=three)
+    print(f"{master}: FMI 3.0 RMS at h = {sm.FULL_RMS_H}: {got} vs {want}")
+    for m in sm.FULL_MOTIONS:
+        assert got[m] == pytest.approx(want[m], rel=0.02), (m, got, want)
+    two = sm.MASTERS[master](sm.ssp_path("FullVehicle"), sm.FULL_RMS_H, sm.FULL_RMS_T, signals)
+    for s in signals:
+        assert np.array_equal(three[s], two[s]), (master, s)
+    assert np.max(np.abs(three["body.heave"])) > 1e-3, "the body moves"

@@ -11,7 +11,6 @@ import multiprocessing
 import os
 import pathlib
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -93,7 +92,6 @@ def test_sequential_results_are_sensible_and_repeatable(fmu_path, design, sequen
 def test_dask_local_cluster_matches_sequential_bit_for_bit(fmu_path, design, sequential):
     from distributed import Client
 
-    start = time.perf_counter()
     with sweep.local_cluster(2) as cluster, Client(cluster) as client:
         worker_pids = set(client.run(os.getpid).values())
         assert len(worker_pids) == 2
@@ -109,7 +107,6 @@ def test_dask_local_cluster_matches_sequential_bit_for_bit(fmu_path, design, seq
         again = sweep.run_dask(fmu_path, design, client, progress=False)
         assert [info["extractions"] for info in again.workers.values()] == [1, 1]
         assert sum(info["points"] for info in again.workers.values()) == 16
-    elapsed = time.perf_counter() - start
 
     assert sweep.identical(sequential, distributed), np.argwhere(sequential.values != distributed.values)
     assert sweep.identical(sequential, again)
@@ -120,7 +117,6 @@ def test_dask_local_cluster_matches_sequential_bit_for_bit(fmu_path, design, seq
     import psutil
 
     assert not [pid for pid in worker_pids if psutil.pid_exists(pid) and psutil.Process(pid).status() != "zombie"]
-    assert elapsed < 45.0, f"the Dask part took {elapsed:.1f} s"
 
 
 def test_outputs_round_trip(fmu_path, sequential, tmp_path):

@@ -1,6 +1,6 @@
-//! Small helpers on top of `common` for tests/random_calls.rs and
-//! tests/bad_input.rs: the whole FMU state of an instance as bytes (to show
-//! that a refused call changed nothing) and the serialized layout.
+//! Small helpers on top of `common` for tests/bad_input.rs: the whole FMU
+//! state of an instance as bytes (to show that a refused call changed
+//! nothing) and the serialized layout.
 #![allow(dead_code)]
 
 use crate::common::{FmuState, Instance, OK, fmi};

@@ -420,9 +420,39 @@ mod tests {
         xml.split("<ScalarVariable").skip(1).map(|e| (attribute(e, "name"), attribute(e, "valueReference"))).collect()
     }
 
+    /// Every FMU of fmus.toml: (name, its FMI 2.0 model description).
+    fn every_fmu() -> Vec<(String, String)> {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+        let manifest = fmu_build::manifest::Manifest::read(root).unwrap();
+        manifest
+            .packaged()
+            .map(|f| (f.name.clone(), fs::read_to_string(root.join(&f.model_description)).unwrap()))
+            .collect()
+    }
+
+    #[test]
+    fn every_fmu_has_its_text_and_a_page_in_each_of_its_versions() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+        let manifest = fmu_build::manifest::Manifest::read(root).unwrap();
+        assert!(manifest.packaged().count() >= 3);
+        for (fmu, (name, xml)) in manifest.packaged().zip(every_fmu()) {
+            let text = fs::read_to_string(root.join("docs").join("fmu").join(format!("{name}.md"))).unwrap();
+            assert!(text.len() > 100, "docs/fmu/{name}.md says too little");
+            let html = render(root, &name, &xml).unwrap();
+            assert!(html.contains(&format!("<h1>{name}</h1>")) && html.contains("— FMI 2.0 FMU</title>"));
+            if fmu.has_fmi3() {
+                let html = render(root, &name, &crate::fmi3_xml::generate(&xml).unwrap()).unwrap();
+                assert!(html.contains("— FMI 3.0 FMU</title>"), "{name}");
+            }
+        }
+    }
+
     #[test]
     fn the_page_lists_every_variable_of_the_xml_in_its_own_row() {
-        for xml in [QUARTERCAR, SKYHOOK] {
+        let fmus = every_fmu();
+        assert!(fmus.iter().any(|(name, _)| name == "Skyhook"));
+        for (_, xml) in &fmus {
+            let xml = xml.as_str();
             let html = render_index(xml, "").unwrap();
             let variables = variables_by_text(xml);
             assert!(variables.len() >= 5, "the XML scan found too few variables");

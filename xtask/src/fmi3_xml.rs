@@ -21,7 +21,7 @@
 //!   `canNotUseMemoryManagementFunctions` have no FMI 3.0 counterpart.
 
 use super::platforms::{self, Platform};
-use super::{Entry, FmuSpec, Result, Workspace, read, write_file, write_zip};
+use super::{Entry, Fmu, Result, Workspace, read, write_file, write_zip};
 use quick_xml::XmlVersion;
 use quick_xml::escape::escape;
 use quick_xml::events::{BytesStart, Event};
@@ -328,10 +328,9 @@ pub(crate) fn fmu3_path(ws: &Workspace, id: &str) -> PathBuf {
 /// Writes `target/fmu/fmi3/<modelIdentifier>.fmu` for one built library:
 /// the generated XML (also in resources/, where the binary reads its start
 /// values), the binary and the documentation.
-pub fn package_fmu3(ws: &Workspace, spec: &FmuSpec, targets: &[&Platform]) -> Result<PathBuf> {
-    let id = spec.model_identifier;
-    let dir = ws.root.join(spec.dir);
-    let source = dir.join("modelDescription.xml");
+pub fn package_fmu3(ws: &Workspace, spec: &Fmu, targets: &[&Platform]) -> Result<PathBuf> {
+    let id = spec.name.as_str();
+    let source = ws.root.join(&spec.model_description);
     let text = String::from_utf8(read(&source)?).map_err(|_| format!("{} is not UTF-8", source.display()))?;
     let xml = generate(&text).map_err(|e| format!("{}: FMI 3.0 translation: {e}", source.display()))?;
     let out_dir = ws.target.join("fmu").join("fmi3");

@@ -2,7 +2,7 @@
 //!
 //! * `fmu`  — build the release libraries for every platform of
 //!   [`platforms::PLATFORMS`] (`--native`: the host's only) and package
-//!   `target/fmu/QuarterCar.fmu`, `Skyhook.fmu`, `Body.fmu` (and the FMI 3.0
+//!   every FMU of `fmus.toml` as `target/fmu/<name>.fmu` (and the FMI 3.0
 //!   FMUs in `target/fmu/fmi3/`).
 //! * `add-binary` — put a binary built elsewhere (macOS) into an existing FMU.
 //! * `demo` — build the FMU, set up `.venv`, and run `scripts/demo.py`, which
@@ -10,7 +10,8 @@
 //! * `test` — everything CI checks: formatting, clippy, the FMU, `cargo test`
 //!   against the release binary, and the Python tests in `tests/python`.
 //!
-//! `std`, `zip` and `serde_json`; arguments are parsed by hand.
+//! `std`, `zip`, `serde_json` and fmu-build's reader of `fmus.toml`;
+//! arguments are parsed by hand.
 
 use std::env;
 use std::ffi::OsString;
@@ -29,6 +30,7 @@ mod platforms;
 mod ssp;
 mod sweep;
 
+use fmu_build::manifest::{Fmu, Manifest};
 use zip::CompressionMethod;
 use zip::write::{SimpleFileOptions, ZipWriter};
 
@@ -47,8 +49,8 @@ const USAGE: &str = "\
 usage: cargo xtask <command>
 
 commands:
-  fmu    build the release libraries (linux64, win64, aarch64-linux) and write target/fmu/*.fmu
-         ([--native]: linux64 only)
+  fmu    build the release libraries (linux64, win64, aarch64-linux) and write the FMUs of fmus.toml
+         to target/fmu/*.fmu and target/fmu/fmi3/*.fmu ([--native]: linux64 only)
   add-binary  put a binary into an existing FMU: --fmu FMU --platform PLATFORM --lib LIBRARY [--out FMU]
   demo   build the FMU, set up .venv, run scripts/demo.py (output in target/demo)
   test   fmt check, clippy, FMU, cargo test, emulated platforms, Python tests (what CI runs;
@@ -56,7 +58,7 @@ commands:
   analyze  linear analysis from the physics core: [--seed] [--set NAME=VALUE ...] [--omega W ...] [--json]
   cross-check  build the FMU and write the FMI Cross-Check tree to target/cross-check
   ssp    build the FMUs and write the SSP 1.0 systems to target/ssp (ActiveSuspension, ActiveSuspensionFMI3,
-         HalfCarHeave, FullVehicle, ActiveFullVehicle, FullVehicleBump)
+         HalfCarHeave, FullVehicle, FullVehicleFMI3, ActiveFullVehicle, FullVehicleBump)
   sweep  parameter study on Dask, results and carpet plot in target/sweep ([--scheduler ADDRESS] [--grid NAME=SPEC ...]; --help)
   bench  C-ABI benchmark of the release .so and fmpy end-to-end timing ([--quick] [--baseline OLD.so]; not part of test)
   help   show this message";
@@ -96,16 +98,19 @@ fn main() -> ExitCode {
     }
 }
 
-/// Where things are: the workspace root and cargo's target directory.
+/// Where things are: the workspace root and cargo's target directory; and
+/// the FMUs (`fmus.toml`).
 struct Workspace {
     root: PathBuf,
     target: PathBuf,
+    fmus: Manifest,
 }
 
 impl Workspace {
     /// The root is the parent of this crate's manifest directory; the target
     /// directory is the one cargo reports (which honours `CARGO_TARGET_DIR` and
     /// `build.target-dir`), else `CARGO_TARGET_DIR`, else `<root>/target`.
+    /// The manifest is read and checked against the workspace.
     fn locate() -> Result<Self> {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"))
             .parent()
@@ -118,17 +123,28 @@ impl Workspace {
                 None => root.join("target"),
             },
         };
-        Ok(Self { root, target })
+        let fmus = Manifest::read(&root)?;
+        Ok(Self { root, target, fmus })
     }
 
-    /// The release build of the cdylib, as cargo names it.
+    /// The release build of the QuarterCar cdylib, as cargo names it.
     fn release_library(&self) -> PathBuf {
-        self.target.join("release").join(format!("lib{CRATE_NAME}.so"))
+        self.release_library_of(CRATE_NAME)
+    }
+
+    /// The release build of a package's cdylib, as cargo names it on Linux.
+    fn release_library_of(&self, crate_name: &str) -> PathBuf {
+        self.target.join("release").join(format!("lib{}.so", crate_name.replace('-', "_")))
     }
 
     /// The packaged FMU.
     fn fmu_path(&self) -> PathBuf {
-        self.target.join("fmu").join(format!("{MODEL_IDENTIFIER}.fmu"))
+        self.packaged_fmu(MODEL_IDENTIFIER)
+    }
+
+    /// The packaged FMI 2.0 FMU of this name.
+    fn packaged_fmu(&self, name: &str) -> PathBuf {
+        self.target.join("fmu").join(format!("{name}.fmu"))
     }
 
     /// The Python virtual environment used by `demo` and `test`.
@@ -207,25 +223,6 @@ struct Entry {
     mode: u32,
 }
 
-/// One FMU of the workspace: its cargo package, modelIdentifier, and the
-/// folder holding its modelDescription.xml (its documentation is generated
-/// from that and `docs/fmu/<modelIdentifier>.md`).
-struct FmuSpec {
-    crate_name: &'static str,
-    model_identifier: &'static str,
-    dir: &'static str,
-    /// The library exports the FMI 3.0 functions too (`fmi3::export_fmi3!`):
-    /// an FMI 3.0 FMU is packaged beside the FMI 2.0 one.
-    fmi3: bool,
-}
-
-/// QuarterCar, the Skyhook controller and the vehicle Body, packaged side by side.
-const FMUS: [FmuSpec; 3] = [
-    FmuSpec { crate_name: CRATE_NAME, model_identifier: MODEL_IDENTIFIER, dir: ".", fmi3: true },
-    FmuSpec { crate_name: "skyhook", model_identifier: "Skyhook", dir: "skyhook", fmi3: true },
-    FmuSpec { crate_name: "body", model_identifier: "Body", dir: "body", fmi3: false },
-];
-
 /// `cargo xtask fmu`: builds the release libraries for every platform and
 /// writes every FMU to target/fmu/. Returns the path of QuarterCar.fmu.
 fn build_fmu(ws: &Workspace) -> Result<PathBuf> {
@@ -236,36 +233,29 @@ fn build_fmu(ws: &Workspace) -> Result<PathBuf> {
 fn build_fmu_for(ws: &Workspace, targets: &[&platforms::Platform]) -> Result<PathBuf> {
     let mut build = cargo();
     build.args(["build", "--release"]);
-    for spec in &FMUS {
-        build.args(["--package", spec.crate_name]);
+    for spec in ws.fmus.packaged() {
+        build.args(["--package", &spec.crate_name]);
     }
     run(build.current_dir(&ws.root))?;
-    let crates: Vec<&str> = FMUS.iter().map(|spec| spec.crate_name).collect();
+    let crates: Vec<&str> = ws.fmus.packaged().map(|spec| spec.crate_name.as_str()).collect();
     platforms::build_cross(ws, targets, &crates)?;
-    let mut written = Vec::new();
-    for spec in &FMUS {
-        written.push(package_fmu(ws, spec, targets)?);
-        if spec.fmi3 {
+    for spec in ws.fmus.packaged() {
+        package_fmu(ws, spec, targets)?;
+        if spec.has_fmi3() {
             fmi3_xml::package_fmu3(ws, spec, targets)?;
         }
     }
     platforms::report(ws, targets, MODEL_IDENTIFIER)?;
-    Ok(written.swap_remove(0))
+    Ok(ws.fmu_path())
 }
 
-/// Writes `<modelIdentifier>.fmu` with the built library of every platform.
-fn package_fmu(ws: &Workspace, spec: &FmuSpec, targets: &[&platforms::Platform]) -> Result<PathBuf> {
-    let id = spec.model_identifier;
-    let dir = ws.root.join(spec.dir);
-    let model_description = dir.join("modelDescription.xml");
+/// Writes `<modelIdentifier>.fmu` with the built library of every platform
+/// (the manifest has checked the model description's identifier).
+fn package_fmu(ws: &Workspace, spec: &Fmu, targets: &[&platforms::Platform]) -> Result<PathBuf> {
+    let id = spec.name.as_str();
+    let model_description = ws.root.join(&spec.model_description);
     let xml = String::from_utf8(read(&model_description)?)
         .map_err(|_| format!("{} is not UTF-8", model_description.display()))?;
-    if !xml.contains(&format!("modelIdentifier=\"{id}\"")) {
-        return Err(format!(
-            "{} does not declare modelIdentifier=\"{id}\"; update FMUS in xtask/src/main.rs to match",
-            model_description.display()
-        ));
-    }
 
     // The packaged XML and documentation name the platforms this FMU holds.
     let dirs: Vec<&str> = targets.iter().map(|p| p.fmi2_dir).collect();
@@ -288,13 +278,13 @@ fn package_fmu(ws: &Workspace, spec: &FmuSpec, targets: &[&platforms::Platform])
     for platform in targets {
         entries.push(Entry {
             name: format!("binaries/{}/{}", platform.fmi2_dir, platform.fmu_binary_name(id)),
-            source: platforms::stage(ws, platform, spec.crate_name, id, spec.fmi3)?,
+            source: platforms::stage(ws, platform, &spec.crate_name, id, spec.has_fmi3())?,
             mode: 0o755,
         });
     }
     entries.push(Entry { name: "documentation/index.html".to_owned(), source: packaged_html, mode: 0o644 });
 
-    let fmu = ws.target.join("fmu").join(format!("{id}.fmu"));
+    let fmu = ws.packaged_fmu(id);
     write_zip(&fmu, &entries)?;
     let size = fs::metadata(&fmu).map_err(|e| format!("{}: {e}", fmu.display()))?.len();
     eprintln!("xtask: {} ({size} bytes; {})", fmu.display(), dirs.join(", "));
@@ -444,12 +434,12 @@ fn test(ws: &Workspace, only: Option<&str>) -> Result<()> {
             name: "cargo test",
             hint: None,
             run: Box::new(|| {
-                run(cargo()
-                    .args(["test", "--workspace"])
-                    .env("QUARTERCAR_SO", absolute(&ws.release_library())?)
-                    .env("SKYHOOK_SO", absolute(&ws.target.join("release").join("libskyhook.so"))?)
-                    .env("BODY_SO", absolute(&ws.target.join("release").join("libbody.so"))?)
-                    .current_dir(&ws.root))
+                let mut cmd = cargo();
+                cmd.args(["test", "--workspace"]).current_dir(&ws.root);
+                for spec in ws.fmus.packaged() {
+                    cmd.env(spec.library_env(), absolute(&ws.release_library_of(&spec.crate_name))?);
+                }
+                run(&mut cmd)
             }),
         },
         Step {
@@ -489,7 +479,8 @@ fn test(ws: &Workspace, only: Option<&str>) -> Result<()> {
     Ok(())
 }
 
-/// Runs pytest on `tests/python` with `QUARTERCAR_FMU` set to the packaged FMU.
+/// Runs pytest on `tests/python` with `<NAME>_FMU` set to each packaged FMU
+/// of `fmus.toml` (`QUARTERCAR_FMU`, ...).
 /// A run that collects no tests (pytest's exit code 5) counts as a failure.
 fn python_tests(ws: &Workspace) -> Result<()> {
     // The spectral discretization of the core, for test_discretization.py.
@@ -504,11 +495,11 @@ fn python_tests(ws: &Workspace) -> Result<()> {
     }
     fs::write(&dump, &out.stdout).map_err(|e| format!("{}: {e}", dump.display()))?;
     let mut cmd = Command::new(ws.venv_python());
-    cmd.args(["-m", "pytest", "-q", "tests/python"])
-        .env("QUARTERCAR_FMU", absolute(&ws.fmu_path())?)
-        .env("SKYHOOK_FMU", absolute(&ws.target.join("fmu").join("Skyhook.fmu"))?)
-        .env("BODY_FMU", absolute(&ws.target.join("fmu").join("Body.fmu"))?)
-        .env("QUARTERCAR_CROSS_CHECK", ws.target.join("cross-check"))
+    cmd.args(["-m", "pytest", "-q", "tests/python"]);
+    for spec in ws.fmus.packaged() {
+        cmd.env(spec.fmu_env(), absolute(&ws.packaged_fmu(&spec.name))?);
+    }
+    cmd.env("QUARTERCAR_CROSS_CHECK", ws.target.join("cross-check"))
         .env("QUARTERCAR_SSP", ws.target.join("ssp"))
         .env("QUARTERCAR_DISCRETIZATION", &dump)
         .current_dir(&ws.root);

@@ -149,13 +149,38 @@ const WINESERVER: &str = "/usr/lib/wine/wineserver";
 
 /// The test suites that `cargo xtask test` also runs under Wine and qemu-user,
 /// as `--test` targets of the quartercar package. The one list: rename here
-/// when the suites are renamed.
-pub(crate) const EMULATED_TESTS: &[&str] = &["c_abi", "bad_input", "fmu_state", "conformance"];
+/// when the suites are renamed. Every `--test` target of the package is here
+/// or in [`NATIVE_ONLY_TESTS`] (checked against `cargo metadata`).
+pub(crate) const EMULATED_TESTS: &[&str] = &[
+    "c_abi",
+    "bad_input",
+    "fmu_state",
+    "conformance",
+    "complete_fmi",
+    "alloc",
+    "model_description_checks",
+    "freed_states",
+    "expm_fallbacks",
+];
 
-/// Unit tests of workspace libraries run there too (the package, its lib
-/// target's name): the instance registry's thread-pointer keys and barriers
-/// differ per platform.
-const EMULATED_UNIT_TESTS: &[(&str, &str)] = &[("fmi-registry", "fmi_registry")];
+/// The quartercar package's test targets that run natively only, with the reason.
+const NATIVE_ONLY_TESTS: &[(&str, &str)] = &[
+    ("long_run", "10^8 steps (minutes natively, hours emulated) and the resident memory from Linux's /proc"),
+    ("robustness", "every case is a child process watched for Linux signals; qemu-user cannot run a child"),
+];
+
+/// Unit tests of the workspace's libraries (the package, its lib target's
+/// name; fmu-model has none), run there too: the physics with the contact modes, the corner, the
+/// road and the discretization, Skyhook, Body, both FMI layers, the instance
+/// registry (its two-thread tests, on each platform).
+const EMULATED_UNIT_TESTS: &[(&str, &str)] = &[
+    ("quartercar", "quartercar"),
+    ("skyhook", "skyhook"),
+    ("body", "body"),
+    ("fmi2", "fmi2"),
+    ("fmi3", "fmi3"),
+    ("fmi-registry", "fmi_registry"),
+];
 
 /// Random call sequences per FMU in the emulated conformance suite
 /// (`CONFORMANCE_SEQUENCES`; the native run does more, see tests/conformance/random).
@@ -864,26 +889,138 @@ fn build_executables(cmd: &mut Command) -> Result<Vec<(String, PathBuf)>> {
     executables(&output(cmd)?)
 }
 
-/// The scenario's output from `program` on `runner` with the library at `library`.
-fn scenario_output(ws: &Workspace, runner: Runner, program: &Path, library: &Path) -> Result<String> {
+/// The scenario's output from `program` on `runner` with the libraries of
+/// QuarterCar, Skyhook and Body at `libraries`.
+fn scenario_output(ws: &Workspace, runner: Runner, program: &Path, libraries: &[PathBuf; 3]) -> Result<String> {
     let mut cmd = runner_command(ws, runner, program)?;
-    cmd.arg(program_path(runner, library)).current_dir(&ws.root);
+    cmd.args(libraries.iter().map(|l| program_path(runner, l))).current_dir(&ws.root);
     output(&mut cmd)
 }
 
+/// The staged (packed) binaries of QuarterCar, Skyhook and Body for `platform`, absolute.
+fn staged_libraries(ws: &Workspace, platform: &Platform, model_identifier: &str) -> Result<[PathBuf; 3]> {
+    Ok([
+        absolute(&platform.staged_library(ws, model_identifier))?,
+        absolute(&platform.staged_library(ws, "Skyhook"))?,
+        absolute(&platform.staged_library(ws, "Body"))?,
+    ])
+}
+
+/// The test names of a libtest binary (`--list`; with `ignored`, `--list --ignored`).
+fn listed_tests(cmd: &mut Command, ignored: bool) -> Result<BTreeSet<String>> {
+    cmd.arg("--list");
+    if ignored {
+        cmd.arg("--ignored");
+    }
+    let text = output(cmd)?;
+    Ok(text.lines().filter_map(|l| l.strip_suffix(": test")).map(str::to_owned).collect())
+}
+
+/// The test names a native (host) build of each emulated suite lists, and
+/// those of them marked `#[ignore]`, by suite name.
+type Listing = Vec<(String, BTreeSet<String>, BTreeSet<String>)>;
+
+/// Builds every emulated suite for the host (the profile of `cargo test`)
+/// and lists its tests.
+fn native_listing(ws: &Workspace) -> Result<Listing> {
+    let mut build = cargo();
+    build.args(["test", "--no-run", "--package", "quartercar"]).current_dir(&ws.root);
+    for test in EMULATED_TESTS {
+        build.args(["--test", test]);
+    }
+    let tests = build_executables(&mut build)?;
+    let mut listing = Vec::new();
+    for test in EMULATED_TESTS {
+        let exe = find_executable(&tests, test)?;
+        let all = listed_tests(Command::new(&exe).current_dir(&ws.root), false)?;
+        let ignored = listed_tests(Command::new(&exe).current_dir(&ws.root), true)?;
+        listing.push(((*test).to_owned(), all, ignored));
+    }
+    for (package, lib) in EMULATED_UNIT_TESTS {
+        let mut build = cargo();
+        build.args(["test", "--no-run", "--package", package, "--lib"]).current_dir(&ws.root);
+        let exe = find_executable(&build_executables(&mut build)?, lib)?;
+        let all = listed_tests(Command::new(&exe).current_dir(&ws.root), false)?;
+        let ignored = listed_tests(Command::new(&exe).current_dir(&ws.root), true)?;
+        listing.push(((*lib).to_owned(), all, ignored));
+    }
+    Ok(listing)
+}
+
+/// Every `--test` target of the quartercar package is emulated or named native-only.
+fn check_suites_are_listed(ws: &Workspace) -> Result<()> {
+    let out = cargo()
+        .args(["metadata", "--format-version", "1", "--no-deps"])
+        .current_dir(&ws.root)
+        .output()
+        .map_err(|e| format!("cargo metadata: {e}"))?;
+    let meta: serde_json::Value = serde_json::from_slice(&out.stdout).map_err(|e| format!("cargo metadata: {e}"))?;
+    let package = meta["packages"]
+        .as_array()
+        .and_then(|p| p.iter().find(|p| p["name"] == "quartercar"))
+        .ok_or("cargo metadata lists no quartercar package")?;
+    let mut missing = Vec::new();
+    for target in package["targets"].as_array().into_iter().flatten() {
+        let is_test = target["kind"].as_array().is_some_and(|k| k.iter().any(|k| k == "test"));
+        let name = target["name"].as_str().unwrap_or_default();
+        if is_test && !EMULATED_TESTS.contains(&name) && !NATIVE_ONLY_TESTS.iter().any(|(n, _)| *n == name) {
+            missing.push(name.to_owned());
+        }
+    }
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("test targets neither emulated nor native-only (xtask/src/platforms.rs): {}", missing.join(", ")))
+    }
+}
+
+/// An emulated suite ran what the native one lists: the same test names, and
+/// every one of them passed but the ignored and the skipped.
+fn check_same_tests(
+    suite: &str,
+    native: &(String, BTreeSet<String>, BTreeSet<String>),
+    emulated: &BTreeSet<String>,
+    passed: usize,
+    skipped: &[&str],
+) -> Result<()> {
+    let (_, all, ignored) = native;
+    if emulated != all {
+        let only_native: Vec<&String> = all.difference(emulated).collect();
+        let only_here: Vec<&String> = emulated.difference(all).collect();
+        return Err(format!(
+            "{suite}: the tests differ from the native build's: only native {only_native:?}, only here {only_here:?}"
+        ));
+    }
+    let skipped_here = all.iter().filter(|t| skipped.iter().any(|s| t.contains(s))).count();
+    let expected = all.len() - ignored.len() - skipped_here;
+    if passed != expected {
+        return Err(format!(
+            "{suite}: {passed} tests passed, the native build lists {} ({} ignored, {skipped_here} skipped here)",
+            all.len(),
+            ignored.len()
+        ));
+    }
+    Ok(())
+}
+
 /// `cargo xtask test`'s emulated step: for every cross platform among
-/// `platforms`, the suites of [`EMULATED_TESTS`] built for the target and run
-/// on its runner against the staged (packed) QuarterCar binary (and the unit
-/// tests of [`EMULATED_UNIT_TESTS`]), then the fixed
-/// scenario compared bit for bit with the host's run.
+/// `platforms`, the suites of [`EMULATED_TESTS`] and the unit tests of
+/// [`EMULATED_UNIT_TESTS`] built for the target and run on its runner
+/// against the staged (packed) binaries; each must list the same tests as
+/// its native build and pass every one of them (but the ignored, and the
+/// skipped of [`skipped_tests`]). Then the fixed scenario, compared bit for
+/// bit with the host's run.
 pub(crate) fn emulated_tests(ws: &Workspace, platforms: &[&Platform], model_identifier: &str) -> Result<()> {
     let host = host();
+    check_suites_are_listed(ws)?;
+    let listing = native_listing(ws)?;
+    let native_of =
+        |suite: &str| listing.iter().find(|(n, _, _)| n == suite).ok_or(format!("no native listing of {suite}"));
     let mut native = cargo();
     native.args(["build", "--release", "--example", SCENARIO]).current_dir(&ws.root);
     let native_exe = find_executable(&build_executables(&mut native)?, SCENARIO)?;
-    let reference =
-        scenario_output(ws, Runner::Host, &native_exe, &absolute(&host.staged_library(ws, model_identifier))?)?;
-    if reference.lines().count() < 1000 {
+    let reference = scenario_output(ws, Runner::Host, &native_exe, &staged_libraries(ws, host, model_identifier)?)?;
+    if reference.lines().count() < 40_000 {
         return Err(format!("the scenario printed only {} lines on the host", reference.lines().count()));
     }
 
@@ -892,6 +1029,7 @@ pub(crate) fn emulated_tests(ws: &Workspace, platforms: &[&Platform], model_iden
         packages.extend(platform.packages);
         ensure_packages(&packages)?;
         let library = absolute(&platform.staged_library(ws, model_identifier))?;
+        let skipped: Vec<&str> = skipped_tests(platform.runner).iter().map(|(name, _)| *name).collect();
 
         let mut build = platform.cross_cargo_command(ws, "test");
         build.args(["--no-run", "--package", "quartercar"]);
@@ -905,8 +1043,19 @@ pub(crate) fn emulated_tests(ws: &Workspace, platforms: &[&Platform], model_iden
             let exe = find_executable(&build_executables(&mut build)?, lib)?;
             let mut cmd = runner_command(ws, platform.runner, &exe)?;
             cmd.current_dir(&ws.root);
+            let listed = listed_tests(&mut cmd, false)?;
+            let mut cmd = runner_command(ws, platform.runner, &exe)?;
+            cmd.current_dir(&ws.root);
+            for name in &skipped {
+                cmd.args(["--skip", name]);
+            }
             let passed = run_tests(&mut cmd).map_err(|e| format!("{package} on {}: {e}", platform.fmi2_dir))?;
-            eprintln!("xtask: {}: {package} (unit tests): {passed} tests passed", platform.fmi2_dir);
+            check_same_tests(lib, native_of(lib)?, &listed, passed, &skipped)
+                .map_err(|e| format!("{} ({package} unit tests): {e}", platform.fmi2_dir))?;
+            eprintln!(
+                "xtask: {}: {package} (unit tests): {passed} tests passed, the native build's tests",
+                platform.fmi2_dir
+            );
         }
         let mut build = platform.cross_cargo_command(ws, "build");
         build.args(["--package", "quartercar", "--example", SCENARIO]);
@@ -914,26 +1063,34 @@ pub(crate) fn emulated_tests(ws: &Workspace, platforms: &[&Platform], model_iden
 
         for test in EMULATED_TESTS {
             let exe = find_executable(&tests, test)?;
-            let mut cmd = runner_command(ws, platform.runner, &exe)?;
-            cmd.env("QUARTERCAR_SO", program_path(platform.runner, &library))
-                .env("CONFORMANCE_SEQUENCES", EMULATED_RANDOM_SEQUENCES)
-                .current_dir(&ws.root);
-            for (env, id) in [("SKYHOOK_SO", "Skyhook"), ("BODY_SO", "Body")] {
-                cmd.env(env, program_path(platform.runner, &absolute(&platform.staged_library(ws, id))?));
-            }
+            let command = || -> Result<Command> {
+                let mut cmd = runner_command(ws, platform.runner, &exe)?;
+                cmd.env("QUARTERCAR_SO", program_path(platform.runner, &library))
+                    .env("CONFORMANCE_SEQUENCES", EMULATED_RANDOM_SEQUENCES)
+                    .current_dir(&ws.root);
+                for (env, id) in [("SKYHOOK_SO", "Skyhook"), ("BODY_SO", "Body")] {
+                    cmd.env(env, program_path(platform.runner, &absolute(&platform.staged_library(ws, id))?));
+                }
+                Ok(cmd)
+            };
+            let listed = listed_tests(&mut command()?, false)?;
+            let mut cmd = command()?;
             for (name, reason) in skipped_tests(platform.runner) {
                 eprintln!("xtask: {}: skipping {name}: {reason}", platform.fmi2_dir);
                 cmd.args(["--skip", name]);
             }
             let passed = run_tests(&mut cmd).map_err(|e| format!("{} on {}: {e}", test, platform.fmi2_dir))?;
-            eprintln!("xtask: {}: {test}: {passed} tests passed", platform.fmi2_dir);
+            check_same_tests(test, native_of(test)?, &listed, passed, &skipped)
+                .map_err(|e| format!("{}: {e}", platform.fmi2_dir))?;
+            eprintln!("xtask: {}: {test}: {passed} tests passed, the native build's tests", platform.fmi2_dir);
         }
 
-        let result = scenario_output(ws, platform.runner, &scenario, &library)?;
+        let result =
+            scenario_output(ws, platform.runner, &scenario, &staged_libraries(ws, platform, model_identifier)?)?;
         compare_scenarios(&reference, &result)
             .map_err(|e| format!("{} scenario differs from linux64: {e}", platform.fmi2_dir))?;
         eprintln!(
-            "xtask: {}: scenario agrees with linux64 ({} lines; bit for bit but for the libm roads' bound)",
+            "xtask: {}: scenario agrees with linux64 bit for bit ({} lines)",
             platform.fmi2_dir,
             reference.lines().count()
         );
@@ -983,40 +1140,12 @@ fn find_executable(found: &[(String, PathBuf)], name: &str) -> Result<PathBuf> {
         .ok_or_else(|| format!("cargo built no executable for {name}"))
 }
 
-/// Scenario lines whose values go through the platform's libm (`sin`, `cos`
-/// of the sine and ISO 8608 roads): MinGW's CRT and glibc differ in the last
-/// bits there (measured under Wine: relative 2.5e-15 at most). All other
-/// lines are plain IEEE-754 arithmetic and must match bit for bit.
-const LIBM_LINES: [&str; 2] = ["cs-sine-road ", "cs-iso-road "];
-
-/// The bound for [`LIBM_LINES`]: |a − b| ≤ 1e-13·max(|a|, |b|) + 1e-16
-/// (the floor for values at a zero of the sine, ~1e-17).
-fn within_libm_bound(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-13 * a.abs().max(b.abs()) + 1e-16
-}
-
-/// Whether two scenario lines agree: equal, or a libm line within the bound.
-fn lines_agree(x: &str, y: &str) -> bool {
-    if x == y {
-        return true;
-    }
-    if !LIBM_LINES.iter().any(|label| x.starts_with(label)) {
-        return false;
-    }
-    let (xs, ys): (Vec<&str>, Vec<&str>) = (x.split(' ').collect(), y.split(' ').collect());
-    let value = |h: &str| u64::from_str_radix(h, 16).ok().map(f64::from_bits);
-    xs.len() == ys.len()
-        && xs[..2] == ys[..2]
-        && xs[2..].iter().zip(&ys[2..]).all(|(a, b)| match (value(a), value(b)) {
-            (Some(a), Some(b)) => within_libm_bound(a, b),
-            _ => false,
-        })
-}
-
-/// Both outputs must agree line for line ([`lines_agree`]); the error shows the first difference.
+/// Both outputs must be equal line for line, every value bit for bit (the
+/// physics calls one libm, the `libm` crate, on every platform); the error
+/// shows the first difference.
 fn compare_scenarios(reference: &str, result: &str) -> Result<()> {
     let (a, b): (Vec<&str>, Vec<&str>) = (reference.lines().collect(), result.lines().collect());
-    if let Some((index, (x, y))) = a.iter().zip(&b).enumerate().find(|(_, (x, y))| !lines_agree(x, y)) {
+    if let Some((index, (x, y))) = a.iter().zip(&b).enumerate().find(|(_, (x, y))| x != y) {
         return Err(format!("line {}:\n  linux64: {x}\n  here:    {y}", index + 1));
     }
     if a.len() != b.len() {
@@ -1223,13 +1352,29 @@ The Function Table (interpreted .pdata section contents)
         assert!(compare_scenarios("a 1\nb 2\n", "a 1\nb 2\n").is_ok());
         assert!(compare_scenarios("a 1\nb 2\n", "a 1\nb 3\n").unwrap_err().contains("line 2"));
         assert!(compare_scenarios("a 1\nb 2\n", "a 1\n").unwrap_err().contains("1 lines"));
-        // libm lines within the bound pass; other lines must be bit-identical.
+        // Every line bit for bit, the roads through libm too: one ulp is a difference.
         let one = format!("{:016x}", 1.0f64.to_bits());
-        let near = format!("{:016x}", (1.0f64 + 4.0 * f64::EPSILON).to_bits());
-        let far = format!("{:016x}", 1.001f64.to_bits());
-        assert!(compare_scenarios(&format!("cs-sine-road 3 {one}\n"), &format!("cs-sine-road 3 {near}\n")).is_ok());
-        assert!(compare_scenarios(&format!("cs-sine-road 3 {one}\n"), &format!("cs-sine-road 3 {far}\n")).is_err());
-        assert!(compare_scenarios(&format!("cs-triangle 3 {one}\n"), &format!("cs-triangle 3 {near}\n")).is_err());
+        let next = format!("{:016x}", (1.0f64 + f64::EPSILON).to_bits());
+        for label in ["cs-sine-road 3", "fmi2 iso-lift-off 7 y_A", "cs-triangle 3"] {
+            assert!(compare_scenarios(&format!("{label} {one}\n"), &format!("{label} {next}\n")).is_err());
+        }
+    }
+
+    #[test]
+    fn an_emulated_suite_must_run_the_native_tests() {
+        let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect::<BTreeSet<String>>();
+        let native = ("s".to_owned(), names(&["a", "b", "c", "d"]), names(&["d"]));
+        assert!(check_same_tests("s", &native, &names(&["a", "b", "c", "d"]), 3, &[]).is_ok());
+        assert!(check_same_tests("s", &native, &names(&["a", "b", "c", "d"]), 2, &["b"]).is_ok());
+        // A test missing (compiled out), one passed fewer, or a skip not declared: refused.
+        let missing = check_same_tests("s", &native, &names(&["a", "b", "d"]), 2, &[]).unwrap_err();
+        assert!(missing.contains("only native [\"c\"]"), "{missing}");
+        assert!(
+            check_same_tests("s", &native, &names(&["a", "b", "c", "d"]), 2, &[])
+                .unwrap_err()
+                .contains("2 tests passed")
+        );
+        assert!(check_same_tests("s", &native, &names(&["a", "b", "c", "d", "e"]), 3, &[]).is_err());
     }
 
     #[test]

@@ -24,8 +24,10 @@
 //!   body.z_XX → XX.y_B, body.v_XX → XX.v_B, XX.F_B → body.F_XX. Each corner
 //!   on its ISO 8608 road, left seed 1, right seed 2, each rear corner the
 //!   front one of its side delayed by (l_f + l_r)/v.
+//! * `FullVehicleFMI3`: the same system with the FMI 3.0 FMUs.
 //! * `ActiveFullVehicle`: the same with a Skyhook `sky_XX` per corner:
-//!   body.v_XX, XX.v_R → sky_XX; sky_XX.F_A → XX.F_A.
+//!   body.v_XX, XX.v_R → sky_XX; sky_XX.F_A → XX.F_A. The front-left corner
+//!   has a tyre damper (d_R > 0) and its actuator force is limited (F_max > 0).
 //! * `FullVehicleBump`: `FullVehicle` on a haversine bump under the left
 //!   wheels (front, then rear (l_f + l_r)/v later) and a flat right side:
 //!   heave, pitch and roll from one event, for the convergence tests.
@@ -166,8 +168,16 @@ fn vehicle_wheelbase() -> f64 {
     get("l_f") + get("l_r")
 }
 
-/// A corner's parameter set: QuarterCar with the body outside, on its road.
-fn corner_parameters(corner: &str, road: VehicleRoad) -> Vec<(&'static str, Value)> {
+/// ActiveFullVehicle's front-left corner: a tyre damper d_R \[N·s/m\] and an
+/// actuator limited to ±F_max \[N\] (the other corners: d_R = 0, no limit), so
+/// that the full vehicle runs both and the Skyhook saturates (part of the time).
+const ACTIVE_CORNER: &str = "FL";
+const ACTIVE_CORNER_D_R: f64 = 400.0;
+const ACTIVE_CORNER_F_MAX: f64 = 80.0;
+
+/// A corner's parameter set: QuarterCar with the body outside, on its road,
+/// with tyre damping `d_r`.
+fn corner_parameters(corner: &str, road: VehicleRoad, d_r: f64) -> Vec<(&'static str, Value)> {
     let front = corner.starts_with('F');
     let left = corner.ends_with('L');
     let [m_a, m_r, c_a, d_a, c_r] = if front { FRONT } else { REAR };
@@ -179,7 +189,7 @@ fn corner_parameters(corner: &str, road: VehicleRoad) -> Vec<(&'static str, Valu
         ("c_A", Value::Real(c_a)),
         ("d_A", Value::Real(d_a)),
         ("c_R", Value::Real(c_r)),
-        ("d_R", Value::Real(0.0)),
+        ("d_R", Value::Real(d_r)),
     ];
     match road {
         VehicleRoad::Iso => {
@@ -202,8 +212,21 @@ fn corner_parameters(corner: &str, road: VehicleRoad) -> Vec<(&'static str, Valu
     p
 }
 
-/// Body.fmu with the four corners (and a Skyhook per corner if `active`).
-fn full_vehicle(name: &'static str, description: &'static str, road: VehicleRoad, active: bool) -> System {
+/// The packaged FMU `file` of FMI 2.0, or of FMI 3.0 (under target/fmu/fmi3/).
+fn packaged(file: &'static str, fmi3: bool) -> &'static str {
+    match (file, fmi3) {
+        (_, false) => file,
+        ("QuarterCar.fmu", true) => "fmi3/QuarterCar.fmu",
+        ("Skyhook.fmu", true) => "fmi3/Skyhook.fmu",
+        ("Body.fmu", true) => "fmi3/Body.fmu",
+        _ => unreachable!("no FMI 3.0 build of {file}"),
+    }
+}
+
+/// Body.fmu with the four corners (and a Skyhook per corner if `active`, the
+/// `ACTIVE_CORNER` with its tyre damper and force limit), from the FMI 2.0
+/// FMUs or the FMI 3.0 ones.
+fn full_vehicle(name: &'static str, description: &'static str, road: VehicleRoad, active: bool, fmi3: bool) -> System {
     let mut body_connectors: Vec<Connector> = Vec::new();
     let mut components = Vec::new();
     let mut connections = Vec::new();
@@ -219,20 +242,22 @@ fn full_vehicle(name: &'static str, description: &'static str, road: VehicleRoad
     }
     components.push(Component {
         name: "body",
-        fmu: "Body.fmu",
+        fmu: packaged("Body.fmu", fmi3),
         connectors: body_connectors,
         parameters: BODY.iter().map(|(n, v)| (*n, Value::Real(*v))).collect(),
     });
     for c in CORNERS {
-        let mut connectors = vec![input("y_B"), input("v_B"), output("F_B"), output("y_road"), output("v_R")];
+        let mut connectors =
+            vec![input("y_B"), input("v_B"), output("F_B"), output("y_road"), output("y_R"), output("v_R")];
         if active {
             connectors.push(input("F_A"));
         }
+        let limited = active && c == ACTIVE_CORNER;
         components.push(Component {
             name: c,
-            fmu: "QuarterCar.fmu",
+            fmu: packaged("QuarterCar.fmu", fmi3),
             connectors,
-            parameters: corner_parameters(c, road),
+            parameters: corner_parameters(c, road, if limited { ACTIVE_CORNER_D_R } else { 0.0 }),
         });
         connections.push(("body", leak(format!("z_{c}")), c, "y_B"));
         connections.push(("body", leak(format!("v_{c}")), c, "v_B"));
@@ -241,9 +266,12 @@ fn full_vehicle(name: &'static str, description: &'static str, road: VehicleRoad
             let sky = leak(format!("sky_{c}"));
             components.push(Component {
                 name: sky,
-                fmu: "Skyhook.fmu",
+                fmu: packaged("Skyhook.fmu", fmi3),
                 connectors: vec![input("v_A"), input("v_R"), output("F_A")],
-                parameters: vec![("c_sky", Value::Real(2000.0)), ("F_max", Value::Real(0.0))],
+                parameters: vec![
+                    ("c_sky", Value::Real(2000.0)),
+                    ("F_max", Value::Real(if limited { ACTIVE_CORNER_F_MAX } else { 0.0 })),
+                ],
             });
             connections.push(("body", leak(format!("v_{c}")), sky, "v_A"));
             connections.push((c, "v_R", sky, "v_R"));
@@ -318,17 +346,27 @@ fn systems() -> Vec<System> {
             "Body.fmu and four QuarterCar corners (bodyExternal) on ISO 8608 class B roads at 20 m/s, left and right seeds differ, rear delayed by (l_f + l_r)/v",
             VehicleRoad::Iso,
             false,
+            false,
+        ),
+        full_vehicle(
+            "FullVehicleFMI3",
+            "Body.fmu and four QuarterCar corners (bodyExternal) on ISO 8608 class B roads at 20 m/s, left and right seeds differ, rear delayed by (l_f + l_r)/v",
+            VehicleRoad::Iso,
+            false,
+            true,
         ),
         full_vehicle(
             "ActiveFullVehicle",
-            "FullVehicle with a Skyhook controller per corner (F_A = -c_sky v_body corner)",
+            "FullVehicle with a Skyhook controller per corner (F_A = -c_sky v_body corner); front left: tyre damping d_R and the force limited to F_max",
             VehicleRoad::Iso,
             true,
+            false,
         ),
         full_vehicle(
             "FullVehicleBump",
             "FullVehicle on a haversine bump under the left wheels, front then rear, flat on the right",
             VehicleRoad::LeftBump,
+            false,
             false,
         ),
     ]
@@ -495,14 +533,17 @@ mod tests {
     }
 
     #[test]
-    fn the_fmi3_system_is_the_fmi2_one_with_the_fmi3_fmus() {
+    fn the_fmi3_systems_are_the_fmi2_ones_with_the_fmi3_fmus() {
         let all = systems();
-        let two = all.iter().find(|s| s.name == "ActiveSuspension").unwrap();
-        let three = all.iter().find(|s| s.name == "ActiveSuspensionFMI3").unwrap();
-        assert_eq!(ssd(two).replace("ActiveSuspension", "X"), ssd(three).replace("ActiveSuspensionFMI3", "X"));
-        for (a, b) in two.components.iter().zip(&three.components) {
-            assert_eq!(ssv(a), ssv(b));
-            assert_eq!(format!("fmi3/{}", a.fmu), b.fmu);
+        for (name2, name3) in [("ActiveSuspension", "ActiveSuspensionFMI3"), ("FullVehicle", "FullVehicleFMI3")] {
+            let two = all.iter().find(|s| s.name == name2).unwrap();
+            let three = all.iter().find(|s| s.name == name3).unwrap();
+            assert_eq!(ssd(two).replace(name2, "X"), ssd(three).replace(name3, "X"));
+            assert_eq!(two.components.len(), three.components.len());
+            for (a, b) in two.components.iter().zip(&three.components) {
+                assert_eq!(ssv(a), ssv(b));
+                assert_eq!(format!("fmi3/{}", a.fmu), b.fmu);
+            }
         }
     }
 
@@ -537,6 +578,17 @@ mod tests {
         }
         let active = all.iter().find(|s| s.name == "ActiveFullVehicle").unwrap();
         assert_eq!(active.components.iter().filter(|c| c.fmu == "Skyhook.fmu").count(), 4);
+        // One corner with a tyre damper and a force-limited actuator, the others without.
+        let component = |n: &str| active.components.iter().find(|c| c.name == n).unwrap();
+        for c in CORNERS {
+            let (d_r, f_max) = (real(param(component(c), "d_R")), real(param(component(&format!("sky_{c}")), "F_max")));
+            if c == ACTIVE_CORNER {
+                assert!(d_r > 0.0 && f_max > 0.0, "{c}: d_R {d_r}, F_max {f_max}");
+            } else {
+                assert!(d_r == 0.0 && f_max == 0.0, "{c}: d_R {d_r}, F_max {f_max}");
+            }
+            assert_eq!(real(param(corner(c), "d_R")), 0.0, "FullVehicle {c}");
+        }
     }
 
     #[test]

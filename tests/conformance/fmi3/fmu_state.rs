@@ -147,3 +147,48 @@ pub fn set_fmu_state_recovers_from_an_error(fmu: &'static Fmu3) {
         assert_eq!(inst.free_fmu_state(&mut s), OK);
     }
 }
+
+/// Every FMU state the FMU hands out restores, also after a legal but
+/// extreme input (each Float64 input at ±f64::MAX, one at a time and all at
+/// once, set in initialization mode): an output may overflow at
+/// initialization, and the state holds the overflowed value.
+/// fmi3SetFMUState and the serialized bytes give an instance with every
+/// value bit-identical, and the bytes serialize again to themselves.
+pub fn a_state_after_an_extreme_input_restores(fmu: &'static Fmu3) {
+    let inputs: Vec<Vr> = fmu.fmu.md.real_inputs().iter().map(|v| v.vr).collect();
+    let mut cases: Vec<Vec<(Vr, f64)>> = Vec::new();
+    for &vr in &inputs {
+        cases.push(vec![(vr, f64::MAX)]);
+        cases.push(vec![(vr, -f64::MAX)]);
+    }
+    cases.push(inputs.iter().map(|&vr| (vr, f64::MAX)).collect());
+    cases.push(inputs.iter().enumerate().map(|(i, &vr)| (vr, if i % 2 == 0 { f64::MAX } else { -f64::MAX })).collect());
+    for me in fmu.kinds() {
+        for case in &cases {
+            let what = format!("{} {}: {case:?}", fmu.name(), if me { "ME" } else { "CS" });
+            let inst = fmu.instance(me);
+            assert_eq!(inst.enter_init(0.0, None), OK);
+            let (vrs, u): (Vec<Vr>, Vec<f64>) = case.iter().copied().unzip();
+            assert_eq!(inst.set_f64(&vrs, &u), OK, "{what}: finite, so accepted: {:?}", inst.log.errors());
+            if inst.exit_init() != OK {
+                // Refused with a reason is fine; the refused instance is not the subject.
+                inst.log.assert_error(&["fmi3ExitInitializationMode"]);
+                continue;
+            }
+            let values = inst.all_values().expect("readable after initialization");
+            let mut s: State = null_mut();
+            assert_eq!(inst.get_fmu_state(&mut s), OK);
+            assert_eq!(inst.set_fmu_state(s), OK, "{what}: its own state: {:?}", inst.log.errors());
+            assert_eq!(inst.all_values(), Some(values.clone()), "{what}: values after fmi3SetFMUState");
+            let bytes = inst.serialize(s).expect("serializes");
+            let other = fmu.instance(me);
+            let mut copy: State = null_mut();
+            assert_eq!(other.deserialize(&bytes, &mut copy), OK, "{what}: {:?}", other.log.errors());
+            assert_eq!(other.serialize(copy).expect("serializes"), bytes, "{what}: re-serialized");
+            assert_eq!(other.set_fmu_state(copy), OK, "{what}: its bytes: {:?}", other.log.errors());
+            assert_eq!(other.all_values(), Some(values), "{what}: values after the bytes restored");
+            assert_eq!(other.free_fmu_state(&mut copy), OK);
+            assert_eq!(inst.free_fmu_state(&mut s), OK);
+        }
+    }
+}

@@ -118,9 +118,7 @@ fmi3_functions! {
     activate_model_partition = "fmi3ActivateModelPartition": unsafe extern "C" fn(I, Vr, f64) -> S;
 }
 
-/// The FMUs of `harness::FMUS` that are also built as FMI 3.0 FMUs (the
-/// `fmi3` entries of xtask's `FMUS`).
-pub const FMI3_FMUS: [&str; 2] = ["QuarterCar", "Skyhook"];
+pub use crate::harness::FMI3_FMUS;
 
 /// One FMU, FMI 3.0 side.
 pub struct Fmu3 {

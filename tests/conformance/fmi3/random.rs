@@ -376,14 +376,7 @@ impl Gen<'_> {
 }
 
 /// The statuses the standard and the XML allow: (OK possible, Error possible).
-fn predict(
-    cat: &Catalog,
-    fmu: &Fmu3,
-    tr: &Tracked,
-    call: &Call,
-    pool: &[(State, Tracked)],
-    blobs: &[(Vec<u8>, Tracked)],
-) -> Verdict {
+fn predict(cat: &Catalog, fmu: &Fmu3, tr: &Tracked, call: &Call) -> Verdict {
     let md = &cat.fmu.md;
     let known = |vr: &Vr, ty: Ty| match md.var(*vr) {
         Some(v) if v.ty == ty => Verdict::Good,
@@ -424,21 +417,10 @@ fn predict(
         }
         Call::GetState(_) | Call::FreeState(_) | Call::Serialize(_) => Verdict::Good,
         Call::SetState(None) => Verdict::Bad,
-        Call::SetState(Some(i)) => {
-            if pool[*i].1.tainted {
-                Verdict::Open
-            } else {
-                Verdict::Good
-            }
-        }
+        // Every state the FMU hands out restores, whatever values it holds.
+        Call::SetState(Some(_)) => Verdict::Good,
         Call::Deserialize(_, Some(_)) => Verdict::Bad,
-        Call::Deserialize(i, None) => {
-            if blobs[*i].1.tainted {
-                Verdict::Open
-            } else {
-                Verdict::Good
-            }
-        }
+        Call::Deserialize(_, None) => Verdict::Good,
         Call::Derivative { unknown, known: k, seed, .. } => {
             if !seed.iter().all(|x| x.is_finite()) {
                 return Verdict::Bad;
@@ -459,6 +441,9 @@ fn predict(
             if unknown.is_empty() || k.is_empty() {
                 let real = |vr: &Vr| md.var(*vr).is_some_and(|v| v.ty == Ty::Real);
                 return if unknown.iter().chain(k).all(real) { Verdict::Open } else { Verdict::Bad };
+            }
+            if !md.interface(tr.me).is_some_and(|i| i.provides_directional_derivative) {
+                return Verdict::Bad;
             }
             let kk = worst(k.iter().map(|vr| match md.var(*vr) {
                 Some(v) if v.causality == "input" && v.ty == Ty::Real => Verdict::Good,
@@ -484,7 +469,7 @@ fn predict(
         }
         Call::DoStep { t, h } => {
             let on_time = (t - tr.time).abs() <= 1e-12 * tr.time.abs().max(1.0);
-            if !(*h > 0.0 && h.is_finite() && on_time) {
+            if !(*h > 0.0 && h.is_finite() && on_time && (t + h).is_finite()) {
                 Verdict::Bad
             } else if plain {
                 Verdict::Good
@@ -526,6 +511,7 @@ fn run_sequence(
     seed: u64,
     stats: &mut Stats,
     reference: &mut HashMap<(bool, bool), Vec<u64>>,
+    made: &mut Vec<crate::random::Fingerprint>,
 ) -> Result<(), String> {
     let mut rng = Rng(seed);
     let kinds = fmu.kinds();
@@ -584,6 +570,7 @@ fn run_sequence(
             }
         }
     }
+    *made = crate::random::Fingerprint::prefixes(&format!("{me} {setup:?} {length}"), done.iter().cloned());
     for (s, _) in &mut pool {
         let _ = inst.free_fmu_state(s);
     }
@@ -616,7 +603,7 @@ fn step(
 ) -> Result<S, String> {
     let f = call.function();
     let by_state = !allowed(f, inst, tr.st);
-    let verdict = if by_state { Verdict::Bad } else { predict(cat, fmu, tr, call, pool, blobs) };
+    let verdict = if by_state { Verdict::Bad } else { predict(cat, fmu, tr, call) };
     let before = (verdict != Verdict::Good).then(|| snapshot(inst));
     inst.log.clear();
     let (status, out) = execute(inst, call, pool, blobs);
@@ -939,18 +926,19 @@ pub fn random_call_sequences(fmu: &'static Fmu3) {
     let mut stats = Stats::default();
     let mut reference = HashMap::new();
     let started = std::time::Instant::now();
-    for (seed, note) in &kept {
-        if let Err(e) = run_sequence(&cat, fmu, *seed, &mut stats, &mut reference) {
-            panic!("{key}: regression sequence {seed:#018x} ({note}) fails again:\n{e}");
-        }
+    for r in &kept {
+        crate::random::check_regression(&key, r, |made| {
+            run_sequence(&cat, fmu, r.seed, &mut stats, &mut reference, made)
+        });
     }
     let (seed, origin) = run_seed();
     let (n, why) = sequences(fmu.fmu);
     let mut failure = None;
     for i in 0..n {
         let s = sequence_seed(seed, i);
-        if let Err(e) = run_sequence(&cat, fmu, s, &mut stats, &mut reference) {
-            failure = Some((s, e));
+        let mut made = Vec::new();
+        if let Err(e) = run_sequence(&cat, fmu, s, &mut stats, &mut reference, &mut made) {
+            failure = Some((s, e, made));
             break;
         }
     }
@@ -976,11 +964,12 @@ pub fn random_call_sequences(fmu: &'static Fmu3) {
         per_state.join(", "),
         pct(running, stats.calls),
     );
-    if let Some((s, e)) = failure {
+    if let Some((s, e, made)) = failure {
         panic!(
             "{key}: sequence {s:#018x} of the run with seed {seed:#018x} failed:\n{e}\n\
              Rerun the whole run with CONFORMANCE_SEED={seed:#x}. To keep the sequence as a regression case, \
-             add the line\n    {key} {s:#018x}  # what it found\nto tests/conformance/regressions.txt"
+             add the line\n    {key} {s:#018x} {}  # what it found\nto tests/conformance/regressions.txt",
+            crate::random::Fingerprint::of(&made)
         );
     }
     assert!(

@@ -144,8 +144,10 @@ pub fn call_valid(inst: &Inst, f: F, time: f64) -> S {
                 s
             }
             F::GetDirectionalDerivative | F::GetAdjointDerivative => {
+                // Without providesDirectionalDerivatives only the empty call is valid.
+                let provides = md.interface(inst.me).is_some_and(|i| i.provides_directional_derivative);
                 let (u, k): (Vec<Vr>, Vec<Vr>) = match (output, input) {
-                    (Some(o), Some(i)) => (vec![o], vec![i]),
+                    (Some(o), Some(i)) if provides => (vec![o], vec![i]),
                     _ => (vec![], vec![]),
                 };
                 let seed = vec![1.0; if f == F::GetDirectionalDerivative { k.len() } else { u.len() }];

@@ -23,14 +23,23 @@ use runner::{Library, Stats, run_sequence};
 use std::io::Write;
 use std::time::Instant;
 
-/// The regression seeds of `fmu`: (seed, note).
-fn regressions(fmu: &Fmu) -> Vec<(u64, String)> {
+/// The regression sequences of `fmu`.
+fn regressions(fmu: &Fmu) -> Vec<Regression> {
     regressions_of(fmu.spec.name)
 }
 
-/// The regression seeds kept under `key` (the model name; `<Model>/fmi3` for
-/// the FMI 3.0 sequences): (seed, note).
-pub fn regressions_of(key: &str) -> Vec<(u64, String)> {
+/// A kept regression: the sequence seed, the fingerprint of the calls it
+/// made when it was kept, and the note.
+pub struct Regression {
+    pub seed: u64,
+    pub fingerprint: Fingerprint,
+    pub note: String,
+}
+
+/// The regression sequences kept under `key` (the model name; `<Model>/fmi3`
+/// for the FMI 3.0 sequences). Each line: key, seed, fingerprint; a line
+/// without a fingerprint is refused.
+pub fn regressions_of(key: &str) -> Vec<Regression> {
     let text = include_str!("../regressions.txt");
     text.lines()
         .map(|l| l.split_once('#').map_or((l, ""), |(a, b)| (a, b.trim())))
@@ -39,9 +48,80 @@ pub fn regressions_of(key: &str) -> Vec<(u64, String)> {
             let (name, seed) = (words.next()?, words.next()?);
             let seed = u64::from_str_radix(seed.trim_start_matches("0x"), 16)
                 .unwrap_or_else(|_| panic!("regressions.txt: bad seed {seed:?}"));
-            (name == key).then(|| (seed, note.to_string()))
+            let fingerprint = words
+                .next()
+                .and_then(Fingerprint::parse)
+                .unwrap_or_else(|| panic!("regressions.txt: {name} {seed:#018x} has no fingerprint (calls:hash)"));
+            (name == key).then(|| Regression { seed, fingerprint, note: note.to_string() })
         })
         .collect()
+}
+
+/// What a sequence did, to tell a kept sequence from a different one with
+/// the same seed (after a change of the generator or of what it tracks):
+/// a 64-bit FNV-1a hash over its setup and, call by call, the state the
+/// test tracked and the call as generated (`{:?}`), after `calls` calls.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fingerprint {
+    pub calls: usize,
+    pub hash: u64,
+}
+
+impl Fingerprint {
+    /// `calls:hash` (hash in hex), as written in regressions.txt.
+    pub fn parse(word: &str) -> Option<Self> {
+        let (calls, hash) = word.split_once(':')?;
+        let calls = calls.parse().ok().filter(|n| *n > 0)?;
+        Some(Self { calls, hash: u64::from_str_radix(hash.trim_start_matches("0x"), 16).ok()? })
+    }
+
+    /// The fingerprint after each call of a sequence: `setup`, then each call's text.
+    pub fn prefixes(setup: &str, calls: impl IntoIterator<Item = String>) -> Vec<Self> {
+        let mut hash = 0xcbf2_9ce4_8422_2325_u64;
+        let mut feed = |text: &str| {
+            for b in text.bytes().chain([0xff]) {
+                hash = (hash ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+            hash
+        };
+        feed(setup);
+        calls.into_iter().enumerate().map(|(i, c)| Self { calls: i + 1, hash: feed(&c) }).collect()
+    }
+
+    /// Whether a sequence with these prefixes made the kept calls: the same
+    /// first `self.calls` calls.
+    pub fn matches(&self, prefixes: &[Self]) -> bool {
+        self.calls >= 1 && prefixes.get(self.calls - 1) == Some(self)
+    }
+
+    /// The fingerprint of the whole sequence (its last prefix), as written in
+    /// regressions.txt.
+    pub fn of(prefixes: &[Self]) -> String {
+        prefixes.last().map_or_else(|| "none".to_string(), |f| format!("{}:{:016x}", f.calls, f.hash))
+    }
+}
+
+/// Run kept regression `r` by `run` (which fills the fingerprint prefixes of
+/// the calls it made): it must pass, and make the calls it made when kept.
+pub fn check_regression(key: &str, r: &Regression, run: impl FnOnce(&mut Vec<Fingerprint>) -> Result<(), String>) {
+    let mut made = Vec::new();
+    if let Err(e) = run(&mut made) {
+        panic!("{key}: regression sequence {:#018x} ({}) fails again:\n{e}", r.seed, r.note);
+    }
+    assert!(
+        r.fingerprint.matches(&made),
+        "{key}: regression sequence {:#018x} ({}) no longer makes the calls it was kept for: fingerprint {}:{:016x} \
+         in regressions.txt, the first {} calls now {}, the whole sequence {}. The generator or the oracle changed \
+         what this seed generates: find the sequence that still shows the finding and keep it instead",
+        r.seed,
+        r.note,
+        r.fingerprint.calls,
+        r.fingerprint.hash,
+        r.fingerprint.calls,
+        made.get(r.fingerprint.calls.saturating_sub(1))
+            .map_or("were not made".to_string(), |f| format!("{:016x}", f.hash)),
+        Fingerprint::of(&made)
+    );
 }
 
 /// The run's seed: `$CONFORMANCE_SEED` (hex), else fresh from the clock and the process id.
@@ -85,17 +165,16 @@ pub fn random_call_sequences(fmu: &'static Fmu) {
     let name = fmu.spec.name;
     // The kept regressions first.
     let kept = regressions(fmu);
-    for (seed, note) in &kept {
-        if let Err(e) = run_sequence(&cat, *seed, &mut lib, &mut stats) {
-            panic!("{name}: regression sequence {seed:#018x} ({note}) fails again:\n{e}");
-        }
+    for r in &kept {
+        check_regression(name, r, |made| run_sequence(&cat, r.seed, &mut lib, &mut stats, Some(made)));
     }
     let (seed, origin) = run_seed();
     let (n, why) = sequences(fmu);
     let mut failure = None;
     for i in 0..n {
         let s = sequence_seed(seed, i);
-        if let Err(e) = run_sequence(&cat, s, &mut lib, &mut stats) {
+        let mut made = Vec::new();
+        if let Err(e) = run_sequence(&cat, s, &mut lib, &mut stats, Some(&mut made)).map_err(|e| (e, made)) {
             failure = Some((s, e));
             break;
         }
@@ -136,11 +215,12 @@ pub fn random_call_sequences(fmu: &'static Fmu) {
         per_state.join(", "),
         pct(running, stats.calls),
     );
-    if let Some((s, e)) = failure {
+    if let Some((s, (e, made))) = failure {
         panic!(
             "{name}: sequence {s:#018x} of the run with seed {seed:#018x} failed:\n{e}\n\
              Rerun the whole run with CONFORMANCE_SEED={seed:#x}. To keep the sequence as a regression case, \
-             add the line\n    {name} {s:#018x}  # what it found\nto tests/conformance/regressions.txt"
+             add the line\n    {name} {s:#018x} {}  # what it found\nto tests/conformance/regressions.txt",
+            Fingerprint::of(&made)
         );
     }
     assert!(

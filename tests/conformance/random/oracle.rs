@@ -62,21 +62,6 @@ fn start_bits(v: &Var) -> u64 {
     }
 }
 
-/// Known FMU defect: a state taken after a legal but extreme value (e.g.
-/// y_S = f64::MAX in QuarterCar) may hold a non-finite ride metric, and
-/// fmi2SetFMUstate and fmi2DeSerializeFMUstate then refuse the FMU's own
-/// state. Reproducer: tests/bad_input.rs
-/// `a_state_got_after_an_extreme_input_restores` (ignored until fixed);
-/// set to false once it passes.
-pub const DEFECT_EXTREME_STATE_NOT_RESTORABLE: bool = true;
-
-/// Known FMU defect: fmi2DoStep accepts a finite step whose end t + h
-/// overflows to +inf (Skyhook, whose step does nothing else); the instance
-/// can then never step again and its FMU state is refused by
-/// fmi2SetFMUstate. Reproducer: `known_defects::a_step_never_takes_the_time_to_infinity`
-/// in tests/conformance (ignored until fixed); set to false once it passes.
-pub const DEFECT_STEP_TO_INFINITE_TIME: bool = true;
-
 /// How sure the oracle is of an argument list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Verdict {
@@ -201,13 +186,7 @@ pub fn predict(
             let v = match h {
                 Handle::Live(i) => {
                     let saved = &states[*i].1;
-                    if saved.me != tr.me {
-                        Verdict::Bad
-                    } else if (DEFECT_EXTREME_STATE_NOT_RESTORABLE || DEFECT_STEP_TO_INFINITE_TIME) && saved.tainted {
-                        Verdict::Open
-                    } else {
-                        Verdict::Good
-                    }
+                    if saved.me != tr.me { Verdict::Bad } else { Verdict::Good }
                 }
                 _ => Verdict::Bad,
             };
@@ -229,8 +208,7 @@ pub fn predict(
                 (Bytes::Blob(i), _) => {
                     // A state of the other interface may be refused here or on restore.
                     let saved = &blobs[*i].1;
-                    let defect = (DEFECT_EXTREME_STATE_NOT_RESTORABLE || DEFECT_STEP_TO_INFINITE_TIME) && saved.tainted;
-                    if saved.me == tr.me && !defect { Verdict::Good } else { Verdict::Open }
+                    if saved.me == tr.me { Verdict::Good } else { Verdict::Open }
                 }
                 (
                     Bytes::Appended(..)
@@ -305,7 +283,7 @@ pub fn predict(
         }
         Call::DoStep { t, h } => {
             let on_time = (t - tr.time).abs() <= 1e-12 * tr.time.abs().max(1.0);
-            if !(*h > 0.0 && h.is_finite() && on_time) {
+            if !(*h > 0.0 && h.is_finite() && on_time && (t + h).is_finite()) {
                 (Verdict::Bad, B_OK)
             } else {
                 let past_stop = tr.stop.is_some_and(|s| t + h > s + 1e-9 * s.abs().max(1.0));
@@ -404,9 +382,6 @@ pub fn apply(cat: &Catalog, tr: &mut Tracked, call: &Call, status: i32) {
         }
         Call::DoStep { t, h } if ok => {
             tr.time = t + h;
-            if DEFECT_STEP_TO_INFINITE_TIME && !tr.time.is_finite() {
-                tr.tainted = true;
-            }
             for vr in &tr.moving {
                 tr.values.insert(*vr, None);
             }

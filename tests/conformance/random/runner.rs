@@ -141,7 +141,15 @@ enum Out {
 }
 
 /// One sequence, from its own seed. Err: what went wrong, with the calls so far.
-pub fn run_sequence(cat: &Catalog, seed: u64, lib: &mut Library, stats: &mut Stats) -> Result<(), String> {
+/// `made`: filled with the fingerprint prefixes of the calls made (see
+/// [`super::Fingerprint`]).
+pub fn run_sequence(
+    cat: &Catalog,
+    seed: u64,
+    lib: &mut Library,
+    stats: &mut Stats,
+    made: Option<&mut Vec<super::Fingerprint>>,
+) -> Result<(), String> {
     let fmu = cat.fmu;
     let mut rng = Rng(seed);
     let kinds = fmu.kinds();
@@ -209,6 +217,10 @@ pub fn run_sequence(cat: &Catalog, seed: u64, lib: &mut Library, stats: &mut Sta
                 break;
             }
         }
+    }
+    if let Some(made) = made {
+        let setup = format!("{me} {logging_on} {name} {length}");
+        *made = super::Fingerprint::prefixes(&setup, done.iter().map(|(st, c)| format!("{st}: {c:?}")));
     }
     for (state, _) in &mut pool.states {
         let _ = inst.free_fmu_state(state);

@@ -1,8 +1,12 @@
-//! Build-time support for the FMUs of this workspace: reads a
-//! `modelDescription.xml`, checks it, and generates the Rust table of the
-//! interface (GUID, value references, names, start values) the model crate
-//! uses. An inconsistent XML fails the build with a message naming the
-//! variable. Call [`run`] from the model crate's `build.rs`.
+//! Build-time support for the FMUs of this workspace: reads a model's
+//! `modelDescription.xml` (FMI 2.0; the FMI 3.0 one is generated from it
+//! when the FMU is packaged, so both versions share one interface), checks
+//! it, and generates the Rust table of the interface (GUID, value
+//! references, names, start values) the model crate uses. An inconsistent
+//! XML fails the build with a message naming the variable. Call [`run`]
+//! from the model crate's `build.rs`.
+
+pub mod manifest;
 
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -721,7 +725,7 @@ fn generate(text: &str) -> Result<String, String> {
             return Err(refused(format!("log category '{c}' is declared twice")));
         }
     }
-    // The FMI layer logs each status under these names (src/fmi/logger.rs).
+    // The FMI layers log each status under these names (fmi2/src/logger.rs, fmi3/src/logger.rs).
     for required in ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal"] {
         if !seen.contains(required) {
             return Err(refused(format!("LogCategories must declare '{required}' (the FMI layer logs under it)")));
