@@ -5,13 +5,13 @@
 use quartercar::physics::model::{Mode, StateSpace};
 use quartercar::physics::params::Parameters;
 use quartercar::physics::solver::{Discretization, Solver, expm_fallbacks};
+use quartercar::physics::spectral::CLOSE_REAL_PAIRS;
 
 #[test]
 fn every_fallback_is_counted_once_and_nothing_else() {
     assert_eq!(expm_fallbacks(), 0, "nothing discretized yet");
-    // Very stiff tyres: the wheel's frequency is more than 100 times the
-    // body's, the splitting is refused.
-    let ss = StateSpace::new(&Parameters { c_R: 1e8, ..Parameters::default() });
+    // Real eigenvalues of the two pairs within 1 %: the splitting is refused.
+    let ss = StateSpace::new(&CLOSE_REAL_PAIRS);
     let mut solver = Solver::for_model(ss);
     assert!(!solver.uses_spectral());
     let (d, fresh) = solver.discretization_for(1e-3).unwrap();

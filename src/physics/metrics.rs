@@ -16,7 +16,7 @@
 //! are second-order accurate in the communication step.
 
 use crate::physics::solver::exp_argument_in_range;
-use crate::physics::spectral::block_phis_pair;
+use crate::physics::spectral::{block_phis_pair, companion_invariants};
 use nalgebra::{Complex, RowSVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, SQRT_2};
@@ -218,9 +218,9 @@ impl WkStep {
         // The four blocks first, then the products lane by lane (vectorized).
         let sec = &f.sections;
         let half: [f64; NS] = std::array::from_fn(|k| 0.5 * sec[k].a1);
-        let mq = |k: usize| (-half[k], half[k] * half[k] - sec[k].a0);
-        let [p0, p1] = block_phis_pair([mq(0), mq(1)], h);
-        let [p2, p3] = block_phis_pair([mq(2), mq(3)], h);
+        let mq: [_; NS] = std::array::from_fn(|k| companion_invariants(sec[k].a1, sec[k].a0));
+        let [p0, p1] = block_phis_pair([mq[0].0, mq[1].0], [mq[0].1, mq[1].1], h);
+        let [p2, p3] = block_phis_pair([mq[2].0, mq[3].0], [mq[2].1, mq[3].1], h);
         let p = [p0, p1, p2, p3];
         for k in 0..NS {
             let (zz, zd, dz, dd) = (

@@ -32,7 +32,8 @@
 //! and a few linear combinations.
 //!
 //! **When the splitting is not used.** Close eigenvalues in different pairs
-//! (the two modes of the car at nearly one frequency) make the projectors
+//! (the two modes of the car at nearly one frequency, or an overdamped car
+//! whose real eigenvalues meet: [`CLOSE_REAL_PAIRS`]) make the projectors
 //! large and the sums above cancel: their rounding grows with ‖E_i‖. The
 //! splitting is refused, and [`Solver`](super::solver::Solver) takes the
 //! augmented expm for this model, when the projectors' ∞-norm in the
@@ -172,9 +173,10 @@ fn scalar_phis(z: f64) -> [f64; 4] {
 }
 
 /// The dimensionless [φ₀, φ₀ − I, φ₁, φ₂] of Z = x I + N_h, N_h² = y I, for
-/// r = |x| + √|y| > 1.
+/// r = |x| + √|y| > 1; `y_lo` is the rounding error of y (y + y_lo is y to
+/// about 32 digits).
 #[inline(never)]
-fn closed_form(x: f64, y: f64) -> [Pair; 4] {
+fn closed_form(x: f64, y: f64, y_lo: f64) -> [Pair; 4] {
     if y > 0.0 {
         let d = y.sqrt();
         // Real eigenvalues x ± d at least half their magnitude apart: each on its own.
@@ -195,8 +197,14 @@ fn closed_form(x: f64, y: f64) -> [Pair; 4] {
         (c0, c0 - 1.0, (e1 - e2) * (0.5 / d))
     } else {
         let (cs, csm, sn) = if y < 0.0 {
+            // The angle √−y to about 32 digits: an oscillation of hundreds of
+            // radians over a long step would otherwise carry the angle's
+            // rounding (ε·√−y) into every term.
             let nu = (-y).sqrt();
+            let (sq, sq_lo) = two_prod(nu, nu);
+            let nu_lo = if nu > 0.0 { (((-y - sq) - sq_lo) - y_lo) / (2.0 * nu) } else { 0.0 };
             let (s, c) = libm::sincos(0.5 * nu);
+            let (s, c) = (s + c * (0.5 * nu_lo), c - s * (0.5 * nu_lo));
             (1.0 - 2.0 * s * s, -2.0 * s * s, if nu > 0.0 { 2.0 * s * c / nu } else { 1.0 })
         } else {
             let d = y.sqrt();
@@ -222,24 +230,62 @@ fn closed_form(x: f64, y: f64) -> [Pair; 4] {
 
 /// Φ, Φ − I, Ψ and Ψ₂ of a 2×2 block with invariants m = tr/2, q = m² − det
 /// for step size h (see the module documentation).
-#[inline]
 pub fn block_phis(m: f64, q: f64, h: f64) -> BlockPhis {
+    block_phis_dd(m, (q, 0.0), h)
+}
+
+/// [`block_phis`] for q given as hi + lo.
+#[inline]
+fn block_phis_dd(m: f64, (q, q_lo): (f64, f64), h: f64) -> BlockPhis {
     let (x, y) = (m * h, q * h * h);
     let r = x.abs() + y.abs().sqrt();
-    let phis = if r <= SERIES_LIMIT { from_phi2(x, y, phi2_series(x, y, r)) } else { closed_form(x, y) };
+    let phis = if r <= SERIES_LIMIT {
+        from_phi2(x, y, phi2_series(x, y, r))
+    } else {
+        // y = q·h² with its rounding error (only the closed form's angle needs it).
+        let (p, p_lo) = two_prod(q, h);
+        let (y, y_lo) = two_prod(p, h);
+        closed_form(x, y, y_lo + (p_lo + q_lo * h) * h)
+    };
     with_step(phis, h)
 }
 
-/// [`block_phis`] of two blocks (m, q) at once: where both are in the series
-/// regime, their series side by side in the two lanes of a vector, with the
-/// terms the larger r needs (one dependency chain instead of two).
+/// (m, q) of the block [[0, 1], [−a0, −a1]] (λ² + a1 λ + a0), m = −a1/2,
+/// q = m² − a0, and the rounding error of q (for [`block_phis_pair`]).
+pub fn companion_invariants(a1: f64, a0: f64) -> ((f64, f64), f64) {
+    let m = -0.5 * a1;
+    let (mm, mm_lo) = two_prod(m, m);
+    let q = Dd::two_sum(mm, -a0);
+    let q = Dd::fast(q.hi, q.lo + mm_lo);
+    ((m, q.hi), q.lo)
+}
+
+/// a·b = p + e exactly (Dekker's product, plain arithmetic so that it is the
+/// same on every platform; |a|, |b| well inside the range).
 #[inline]
-pub fn block_phis_pair(b: [(f64, f64); 2], h: f64) -> [BlockPhis; 2] {
+fn two_prod(a: f64, b: f64) -> (f64, f64) {
+    const SPLIT: f64 = 134_217_729.0; // 2^27 + 1
+    let split = |v: f64| {
+        let c = SPLIT * v;
+        let hi = c - (c - v);
+        (hi, v - hi)
+    };
+    let p = a * b;
+    let ((ah, al), (bh, bl)) = (split(a), split(b));
+    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+/// [`block_phis`] of two blocks (m, q) at once (q_lo: the rounding errors
+/// of the q): where both are in the series regime, their series side by side
+/// in the two lanes of a vector, with the terms the larger r needs (one
+/// dependency chain instead of two).
+#[inline]
+pub fn block_phis_pair(b: [(f64, f64); 2], q_lo: [f64; 2], h: f64) -> [BlockPhis; 2] {
     let x = [b[0].0 * h, b[1].0 * h];
     let y = [b[0].1 * h * h, b[1].1 * h * h];
     let r = [x[0].abs() + y[0].abs().sqrt(), x[1].abs() + y[1].abs().sqrt()];
     if !(r[0] <= SERIES_LIMIT && r[1] <= SERIES_LIMIT) {
-        return [block_phis(b[0].0, b[0].1, h), block_phis(b[1].0, b[1].1, h)];
+        return [block_phis_dd(b[0].0, (b[0].1, q_lo[0]), h), block_phis_dd(b[1].0, (b[1].1, q_lo[1]), h)];
     }
     let k = series_terms(r[0].max(r[1]));
     let (mut c, mut s) = ([PHI2_COEFFS[k]; 2], [0.0; 2]);
@@ -263,10 +309,10 @@ fn with_step([p0, p0m, p1, p2]: [Pair; 4], h: f64) -> BlockPhis {
     }
 }
 
-/// Beyond this ratio of the two pairs' frequencies √a0 the splitting is not
-/// used (very stiff tyres in contact: the expm is taken there; at ratio 57,
-/// c_R = 1e8 with a bump stop engaged, the splitting is within 3e-13).
-pub const MAX_FREQUENCY_RATIO: f64 = 100.0;
+/// Parameters whose linear model (in contact) the splitting refuses: an
+/// overdamped car whose two pairs of real eigenvalues meet (projectors of
+/// norm > [`MAX_PROJECTOR_NORM`]), so that the solver takes the augmented expm.
+pub const CLOSE_REAL_PAIRS: Parameters = Parameters { d_A: 4919.0, d_R: 1000.0, ..Parameters::DEFAULT };
 
 /// Beyond this ∞-norm of a scaled spectral projector the splitting is not
 /// used (its rounding grows with the norm; see the module documentation).
@@ -316,6 +362,8 @@ fn combine<const R: usize, const C: usize>(w: [f64; 4], x: &[SMatrix<f64, R, C>;
 pub struct Spectral {
     /// (m_i, q_i) of the two eigenvalue pairs.
     blocks: [(f64, f64); 2],
+    /// The rounding errors of the q_i (q_i + q_lo_i to about 32 digits).
+    q_lo: [f64; 2],
     /// [E₁, N₁E₁, E₂, N₂E₂] with N_i = A − m_i I.
     basis: [M4; 4],
     /// The basis times B.
@@ -352,27 +400,22 @@ impl Spectral {
             return None;
         }
         let id = M4::identity();
-        let (blocks, basis_dd) = if let Some(blocks) = diagonal_blocks(&a) {
+        let (blocks, q_lo, basis_dd) = if let Some((blocks, q_lo)) = diagonal_blocks(&a) {
             // Body and wheel uncoupled (body fixed): the blocks are A's own,
             // and E₁ projects onto the body's states exactly.
             let e1 = M4::from_diagonal(&nalgebra::Vector4::new(1.0, 1.0, 0.0, 0.0));
             let e2 = id - e1;
             let n = |m: f64| a - id * m;
             let exact = |m: M4| DdMatrix::from(&m);
-            (blocks, [exact(e1), exact(n(blocks[0].0) * e1), exact(e2), exact(n(blocks[1].0) * e2)])
+            (blocks, q_lo, [exact(e1), exact(n(blocks[0].0) * e1), exact(e2), exact(n(blocks[1].0) * e2)])
         } else {
             let quads = refine_factors(&a, eigenvalue_pairs(&a)?)?;
             let ((a1, a0), (b1, b0)) = (quads[0], quads[1]);
-            // Two oscillating pairs more than MAX_FREQUENCY_RATIO apart (very
-            // stiff tyres in contact, beyond what the sweep measures for the
-            // splitting): the expm. (A rigid-body pair, a0 ≈ 0, is no such case.)
-            let (slow, fast) = (a0.abs().min(b0.abs()), a0.abs().max(b0.abs()));
-            if slow > 1e-12 * fast && fast > MAX_FREQUENCY_RATIO * MAX_FREQUENCY_RATIO * slow {
-                return None;
-            }
             let ad = DdMatrix::from(&a);
             let quads_dd = refine_factors_dd(&ad, quads);
-            let blocks = quads_dd.map(invariants_dd);
+            let invariants = quads_dd.map(invariants_dd);
+            let blocks = invariants.map(|(m, q, _)| (m, q));
+            let q_lo = invariants.map(|(_, _, q_lo)| q_lo);
             let [(a1d, a0d), (b1d, b0d)] = quads_dd;
             // (u1 λ + u0) p1 + (w1 λ + w0) p2 = 1, coefficients of λ³ … λ⁰,
             // solved in double and refined with the residual in double-double
@@ -407,7 +450,7 @@ impl Spectral {
             let e2 = e1.scaled(-1.0).add_identity(1.0);
             let n1e1 = ad.mul(&e1).add(&e1.scaled(-blocks[0].0));
             let n2e2 = ad.mul(&e2).add(&e2.scaled(-blocks[1].0));
-            (blocks, [e1, n1e1, e2, n2e2])
+            (blocks, q_lo, [e1, n1e1, e2, n2e2])
         };
         let [e1, e2] = [basis_dd[0].round(), basis_dd[2].round()];
         let basis = basis_dd.map(|m| m.round());
@@ -427,7 +470,7 @@ impl Spectral {
         let basis_e = (ss.e != M42::zeros()).then(|| basis_dd.map(|m| m.mul_f64(&ss.e)));
         let basis_g = (ss.gx != State::zeros()).then(|| basis_dd.map(|m| m.mul_f64(&ss.gx)));
         let largest_entry = a.amax();
-        Some(Self { blocks, basis, basis_b, basis_e, basis_g, projector_norm, largest_entry })
+        Some(Self { blocks, q_lo, basis, basis_b, basis_e, basis_g, projector_norm, largest_entry })
     }
 
     /// The diagonal scaling D of the state in which the projectors are
@@ -465,7 +508,7 @@ impl Spectral {
     /// The two blocks' φ-functions for step size h.
     #[inline(always)]
     fn phis(&self, h: f64) -> [BlockPhis; 2] {
-        block_phis_pair(self.blocks, h)
+        block_phis_pair(self.blocks, self.q_lo, h)
     }
 
     /// Φ − I, Γ = ΨB, Γ₁ = Ψ₂B + ΨE and Ψg for step size h, written into
@@ -664,12 +707,14 @@ fn refine_factors_dd(a: &DdMatrix, quads: [(f64, f64); 2]) -> [(Dd, Dd); 2] {
     [(a1, a0), (b1, b0)]
 }
 
-/// (m, q) of λ² + a1 λ + a0 from double-double coefficients: q = m² − a0
-/// rounded once (near critical damping a small difference of large terms).
-fn invariants_dd((a1, a0): (Dd, Dd)) -> (f64, f64) {
+/// (m, q, q_lo) of λ² + a1 λ + a0 from double-double coefficients: q = m² − a0
+/// rounded once (near critical damping a small difference of large terms),
+/// q_lo what the rounding dropped.
+fn invariants_dd((a1, a0): (Dd, Dd)) -> (f64, f64, f64) {
     let m = a1.mul(Dd::of(-0.5));
     let q = m.mul(m).sub(a0);
-    (m.hi + m.lo, q.hi + q.lo)
+    let rounded = Dd::fast(q.hi, q.lo);
+    (m.hi + m.lo, rounded.hi, rounded.lo)
 }
 
 /// Φ, Φ − I (as AΨ), Ψ, Ψ₂ of `a` for step size h from the 12×12 augmented
@@ -691,18 +736,23 @@ pub fn augmented_matrices(a: &M4, h: f64) -> StepMatrices {
 }
 
 /// (m, q) of the two 2×2 diagonal blocks when A has no coupling between
-/// states 0, 1 and 2, 3 (the body-fixed model), from the entries themselves.
-fn diagonal_blocks(a: &M4) -> Option<[(f64, f64); 2]> {
+/// states 0, 1 and 2, 3 (the body-fixed model), from the entries themselves,
+/// and the rounding errors of the q.
+fn diagonal_blocks(a: &M4) -> Option<([(f64, f64); 2], [f64; 2])> {
     let coupled = (0..2).any(|r| (2..4).any(|c| a[(r, c)] != 0.0 || a[(c, r)] != 0.0));
     if coupled {
         return None;
     }
     let block = |i: usize| {
         let (p, q, r, s) = (a[(i, i)], a[(i, i + 1)], a[(i + 1, i)], a[(i + 1, i + 1)]);
-        let (m, half_diff) = (0.5 * (p + s), 0.5 * (p - s));
-        (m, half_diff.mul_add(half_diff, q * r))
+        // q = ((p − s)/2)² + q·r in double-double, rounded once.
+        let half_diff = Dd::two_sum(p, -s).mul(Dd::of(0.5));
+        let q = half_diff.mul(half_diff).add(Dd::of(q).mul(Dd::of(r)));
+        let q = Dd::fast(q.hi, q.lo);
+        ((0.5 * (p + s), q.hi), q.lo)
     };
-    Some([block(0), block(2)])
+    let ((b0, lo0), (b1, lo1)) = (block(0), block(2));
+    Some(([b0, b1], [lo0, lo1]))
 }
 
 /// The characteristic polynomial λ⁴ + c3 λ³ + c2 λ² + c1 λ + c0 of A, from
@@ -817,6 +867,10 @@ pub fn sweep_parameters() -> Vec<(String, Parameters)> {
         ("seed, ζ = 1 − 1e-6".to_string(), Parameters { d_A: crit * (1.0 - 1e-6), ..seed }),
         ("seed, ζ = 1 + 1e-6".to_string(), Parameters { d_A: crit * (1.0 + 1e-6), ..seed }),
         ("seed, c_R = 1e8".to_string(), Parameters { c_R: 1e8, ..seed }),
+        ("c_R = 1e10, d_R = 500".to_string(), Parameters { c_R: 1e10, d_R: 500.0, ..base }),
+        // Overdamped: a real eigenvalue of each pair within 1 % of the other;
+        // the splitting is refused in contact (the expm).
+        ("d_A = 4919, d_R = 1000".to_string(), CLOSE_REAL_PAIRS),
     ];
     // The full car's body mode at critical damping ± 1e-6: d_A where the
     // body pair's discriminant changes sign (the slower pair).
@@ -969,16 +1023,14 @@ mod tests {
         // 1e-10. The 1e-12 check against exact values is
         // tests/python/test_discretization.py.
         assert!(worst.iter().all(|&e| e <= 1e-10), "{}", show(&worst));
-        assert_eq!(refused.len(), 2, "the very stiff tyre in contact takes the expm: {refused:?}");
+        assert_eq!(refused, ["d_A = 4919, d_R = 1000, mode 0"], "meeting real eigenvalues take the expm");
     }
 
     #[test]
     fn a_refused_splitting_falls_back_to_the_expm_and_is_counted() {
         use crate::physics::solver::{Discretization, Solver, expm_fallbacks};
-        // Very stiff tyres: the wheel's frequency is more than 100 times the
-        // body's, the splitting is refused.
-        let ss = StateSpace::new(&Parameters { c_R: 1e8, ..Parameters::default() });
-        assert!(Spectral::new(&ss).is_none(), "the splitting of a stiffness ratio > 100 is refused");
+        let ss = StateSpace::new(&CLOSE_REAL_PAIRS);
+        assert!(Spectral::new(&ss).is_none(), "the splitting of meeting real eigenvalues is refused");
         let mut solver = Solver::for_model(ss);
         assert!(!solver.uses_spectral());
         let before = expm_fallbacks();

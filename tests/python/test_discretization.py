@@ -3,8 +3,11 @@
 $QUARTERCAR_DISCRETIZATION names the JSON that `cargo run --release --example
 discretization_dump` prints (`cargo xtask test` writes it to target/discretization.json):
 Φ = e^{Ah}, Φ − I, Ψ = ∫₀ʰ e^{As} ds and Ψ₂ = ∫₀ʰ e^{A(h−s)} s ds of every model of the
-accuracy sweep (default car, seed body-fixed set, d_A = 0, d_R = 0, c_R = 1e8, critical
-damping ± 1e-6, every contact mode) for h = 1e-6 … 10 s, and the four Wk sections.
+accuracy sweep (default car, seed body-fixed set, d_A = 0, d_R = 0, c_R = 1e8 and 1e10,
+critical damping ± 1e-6, an overdamped car the splitting refuses, every contact mode) for
+h = 1e-6 … 10 s, and the four Wk sections; and what the solver steps with (Φ − I, Γ = ΨB,
+Γ₁ = Ψ₂B + ΨE, Ψg from `Solver::exact`, the splitting's or the augmented expm's) at 10 step
+sizes per decade from 1e-9 s to 10 s and every tenth decade from 1e-150 s.
 
 References: the same matrices in 40-digit arithmetic (mpmath: Taylor series of the
 φ-functions for Ah/2^s, then s doublings), and scipy.linalg.expm of the augmented matrix
@@ -17,6 +20,8 @@ depends on the host's BLAS kernels, so two errors within the bound may add up be
 """
 
 import json
+import math
+import multiprocessing
 import os
 import pathlib
 
@@ -121,9 +126,9 @@ def test_models_against_exact_and_scipy(dump):
     assert len(models) >= 80, "the sweep covers every mode of every parameter set"
     assert any(m["name"].startswith("seed, ζ = 1 − 1e-6") for m in models)
     assert any(m["name"].startswith("full car, slow pair") for m in models)
-    # The refused splittings (very stiff tyres in contact, free: mode 0) are
-    # checked as the solver takes them: the augmented expm.
-    assert sum(m["fallback"] for m in models) == 2
+    # The refused splitting (real eigenvalues of the two pairs meeting, in
+    # contact: mode 0) is checked as the solver takes it: the augmented expm.
+    assert sum(m["fallback"] for m in models) == 1
     for model in models:
         # Every fourth step size of the dump: 9 per model, 1e-6 … 10 s (0.8 decades apart).
         norm_a = float(np.max(np.sum(np.abs(np.array(model["a"])), axis=1)))
@@ -150,6 +155,52 @@ def test_models_against_exact_and_scipy(dump):
                 scipy_own[name] = max(scipy_own[name], own)
     print(f"worst against the exact values: {worst_exact}")
     print(f"worst against scipy: {worst_scipy}; scipy against the exact values: {scipy_own}")
+
+
+STEPPING = ("phi_minus_i", "gamma", "gamma_rate", "gamma_affine")
+
+
+def stepping_errors(model):
+    """The worst error of each stepping term of one model over its step sizes, and where.
+
+    Φ − I against its max-norm; Γ = ΨB, Γ₁ = Ψ₂B + ΨE column by column (each
+    input's response against its own size: the road and the actuator force
+    differ by orders of magnitude); Ψg against its max-norm.
+    """
+    b, e, g = mp.matrix(model["b"]), mp.matrix(model["e"]), mp.matrix(model["g"])
+    worst = {name: (0.0, math.nan) for name in STEPPING}
+    for step in model["steps"]:
+        h = step["h"]
+        _, phim, psi, psi2 = exact(model["a"], h)
+        refs = {"phi_minus_i": phim, "gamma": psi * b, "gamma_rate": psi2 * b + psi * e, "gamma_affine": psi * g}
+        for name, ref in refs.items():
+            ref = to_np(ref)
+            ours = np.array(step[name]).reshape(ref.shape)
+            columns = range(ref.shape[1]) if name in ("gamma", "gamma_rate") else [slice(None)]
+            err = max(rel(ours[:, c], ref[:, c]) for c in columns)
+            if err > worst[name][0]:
+                worst[name] = (err, h)
+    return model["name"], model["mode"], model["fallback"], len(model["steps"]), worst
+
+
+def test_stepping_path_against_exact(dump):
+    """What the solver steps with (`Solver::exact`: the terms the cache holds),
+    at every h of the dense grid, every model and contact mode of the sweep."""
+    models = dump["stepping"]
+    assert len(models) == len(dump["models"]), "every model and mode of the sweep"
+    assert sum(m["fallback"] for m in models) == 1, "the refused splitting (d_A = 4919, d_R = 1000, in contact)"
+    # The models are independent: one process per core (the 40-digit
+    # references take about a second per model).
+    with multiprocessing.get_context("fork").Pool(os.cpu_count()) as pool:
+        results = pool.map(stepping_errors, models)
+    overall = dict.fromkeys(STEPPING, 0.0)
+    for name, mode, fallback, count, worst in results:
+        assert count == 116, f"{name}, mode {mode}: 15 sparse + 101 dense step sizes"
+        for term, (err, h) in worst.items():
+            where = f"{name}, mode {mode}{' (expm)' if fallback else ''}, {term} at h = {h:e}"
+            assert err <= TOL, f"{where}: {err:.2e} from the exact value"
+            overall[term] = max(overall[term], err)
+    print(f"worst of the stepping terms against the exact values: {overall}")
 
 
 def test_wk_sections_against_exact_and_scipy(dump):
