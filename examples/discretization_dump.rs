@@ -11,7 +11,9 @@
 use quartercar::physics::metrics::WkFilter;
 use quartercar::physics::model::{Mode, StateSpace};
 use quartercar::physics::solver::Solver;
-use quartercar::physics::spectral::{Spectral, augmented_matrices, block_phis_pair, companion_invariants, sweep_parameters};
+use quartercar::physics::spectral::{
+    Spectral, augmented_matrices, block_phis_pair, companion_invariants, sweep_parameters,
+};
 use std::fmt::Write;
 
 /// A matrix as a JSON list of rows, with every bit of each value.
