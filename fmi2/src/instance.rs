@@ -245,6 +245,8 @@ impl<M: Model> Instance<M> {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), String> {
+        Self::check_real(unknown)?;
+        Self::check_real(known)?;
         for (u, out) in unknown.iter().zip(dv_unknown.iter_mut()) {
             let mut sum = 0.0;
             for (k, dv) in known.iter().zip(dv_known) {
@@ -253,6 +255,15 @@ impl<M: Model> Instance<M> {
             *out = sum;
         }
         Ok(())
+    }
+
+    /// Every value reference of a directional derivative names a Real
+    /// variable, also when the other list is empty and nothing is computed.
+    fn check_real(vrs: &[u32]) -> Result<(), String> {
+        match vrs.iter().find(|vr| !matches!(M::describe_vr(**vr), Some((_, "Real")))) {
+            Some(vr) => Err(super::no_variable::<M>(*vr, "Real")),
+            None => Ok(()),
+        }
     }
 
     /// ME fmi2SetTime.

@@ -231,7 +231,9 @@ pub fn predict(
             let v = if seeds == Verdict::Bad {
                 Verdict::Bad
             } else if unknown.is_empty() || known.is_empty() {
-                Verdict::Good
+                // Nothing to compute, but every value reference must still name a Real.
+                let real = |vr: &u32| md.var(*vr).is_some_and(|v| v.ty == Ty::Real);
+                if unknown.iter().chain(known).all(real) { Verdict::Good } else { Verdict::Bad }
             } else if !provides {
                 Verdict::Bad
             } else {
