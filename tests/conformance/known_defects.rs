@@ -2,8 +2,14 @@
 //! test each, kept so that the fixes stay fixed.
 
 use crate::common::*;
+use crate::fmi3::bad_input::refused as refused3;
 use crate::fmi3::harness as h3;
+use crate::fmi3::spec::St as St3;
+use crate::fmi3::state_machine::reach as reach3;
 use crate::harness::{FMUS, by_name};
+use crate::md::ModelDescription;
+use crate::spec::{St, Ty};
+use crate::support::{kind_name, reach, refused};
 
 /// The rule both versions' do-step refusal names.
 const RULE: &str = "the step must end at a finite time";
@@ -270,4 +276,110 @@ fn under_fmusims_euler_the_wheel_stays_on_the_road() {
     assert!(lowest > SUNK, "FMI 3.0: the wheel sank to {lowest} m below the road");
     assert!(step_events > 0, "FMI 3.0: no step asked for event mode");
     assert!(inst.log.any("enterEventMode = true"), "FMI 3.0: the request is not logged");
+}
+
+/// The value references of `md` that name no Real variable, each with the
+/// word its refusal names: every variable of another type (its name), and
+/// one that names no variable (its number).
+fn not_real(md: &ModelDescription) -> Vec<(String, Vr)> {
+    let unknown = md.vars.iter().map(|v| v.vr).max().unwrap_or(0) + 977;
+    let mistyped = md.vars.iter().filter(|v| v.ty != Ty::Real).map(|v| (v.name.clone(), v.vr));
+    mistyped.chain([(unknown.to_string(), unknown)]).collect()
+}
+
+/// fmi2GetDirectionalDerivative on `c`, with a seed of ones.
+fn directional_derivative(fmu: &crate::harness::Fmu, c: Component, unknowns: &[Vr], knowns: &[Vr]) -> Status {
+    let seed = vec![1.0; knowns.len()];
+    let mut out = vec![f64::NAN; unknowns.len()];
+    // SAFETY: each array holds the number of elements passed with it.
+    unsafe {
+        (fmu.fmi.get_directional_derivative)(
+            c,
+            unknowns.as_ptr(),
+            unknowns.len(),
+            knowns.as_ptr(),
+            knowns.len(),
+            seed.as_ptr(),
+            out.as_mut_ptr(),
+        )
+    }
+}
+
+/// fmi3GetDirectionalDerivative, or with `adjoint` fmi3GetAdjointDerivative,
+/// with a seed of ones.
+fn fmi3_derivative(inst: &h3::Inst, adjoint: bool, unknowns: &[Vr], knowns: &[Vr]) -> h3::S {
+    let f = &inst.fmu.fmi;
+    let g = if adjoint { f.get_adjoint_derivative } else { f.get_directional_derivative };
+    let (n_seed, n_out) = if adjoint { (unknowns.len(), knowns.len()) } else { (knowns.len(), unknowns.len()) };
+    let seed = vec![1.0; n_seed];
+    let mut out = vec![f64::NAN; n_out];
+    // SAFETY: each array holds the count passed with it.
+    unsafe {
+        g(
+            inst.c,
+            unknowns.as_ptr(),
+            unknowns.len(),
+            knowns.as_ptr(),
+            knowns.len(),
+            seed.as_ptr(),
+            n_seed,
+            out.as_mut_ptr(),
+            n_out,
+        )
+    }
+}
+
+fn fmi3_name(adjoint: bool) -> &'static str {
+    if adjoint { "fmi3GetAdjointDerivative" } else { "fmi3GetDirectionalDerivative" }
+}
+
+/// The running state where an FMU's directional derivatives are asked for.
+fn running(me: bool) -> St {
+    if me { St::EventMode } else { St::StepComplete }
+}
+
+fn fmi3_running(me: bool) -> St3 {
+    if me { St3::EventMode } else { St3::StepMode }
+}
+
+/// fmi2GetDirectionalDerivative checks every value reference, also when
+/// the other list is empty and nothing is computed: one that names no Real
+/// variable is refused. Every FMU, each interface.
+#[test]
+fn a_directional_derivative_with_one_empty_list_still_checks_the_other() {
+    for fmu in FMUS.iter().map(|s| by_name(s.name)) {
+        for me in fmu.kinds() {
+            for (word, bad) in not_real(&fmu.md) {
+                for (unknowns, knowns) in [(vec![bad], vec![]), (vec![], vec![bad])] {
+                    let (inst, _) = reach(fmu, me, running(me));
+                    let what = format!("{} unknowns {unknowns:?}, knowns {knowns:?}", kind_name(me));
+                    refused(&inst, &what, &["fmi2GetDirectionalDerivative", &word], |c| {
+                        directional_derivative(fmu, c, &unknowns, &knowns)
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// The same for both FMI 3.0 derivative functions and value references that
+/// name no Float64 variable. (QuarterCar once returned fmi3OK here.)
+#[test]
+fn an_fmi3_derivative_with_one_empty_list_still_checks_the_other() {
+    for name in h3::FMI3_FMUS {
+        let fmu = h3::by_name(name);
+        for me in fmu.kinds() {
+            for (word, bad) in not_real(&fmu.fmu.md) {
+                for adjoint in [false, true] {
+                    for (unknowns, knowns) in [(vec![bad], vec![]), (vec![], vec![bad])] {
+                        let (inst, _) = reach3(fmu, me, h3::default_setup(fmu), fmi3_running(me));
+                        let what = format!("{} unknowns {unknowns:?}, knowns {knowns:?}", kind_name(me));
+                        refused3(&inst, &what, &[fmi3_name(adjoint), &word], |_| {
+                            fmi3_derivative(&inst, adjoint, &unknowns, &knowns)
+                        });
+                    }
+                }
+            }
+        }
+    }
 }

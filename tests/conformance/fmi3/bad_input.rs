@@ -22,7 +22,7 @@ fn snapshot(inst: &Inst) -> (Vec<u8>, Option<Vec<(Vr, u64)>>) {
 /// `call` is refused with fmi3Error, logs a reason with each of `words`,
 /// and changes nothing but the state machine (now Terminated).
 #[track_caller]
-fn refused(inst: &Inst, what: &str, words: &[&str], call: impl FnOnce(I) -> S) {
+pub fn refused(inst: &Inst, what: &str, words: &[&str], call: impl FnOnce(I) -> S) {
     let before = snapshot(inst);
     inst.log.clear();
     assert_eq!(call(inst.c), ERROR, "{}: {what}: {:?}", inst.fmu.name(), inst.log.records());
