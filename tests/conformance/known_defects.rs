@@ -383,3 +383,83 @@ fn an_fmi3_derivative_with_one_empty_list_still_checks_the_other() {
         }
     }
 }
+
+/// Continuous states for the tests of fmi2GetContinuousStates: small
+/// values of both signs, larger ones, and -0.0 (which must keep its sign).
+fn states_to_set(n: usize) -> Vec<Vec<f64>> {
+    let some = |k: f64| (0..n).map(|i| k * 1e-3 * (i as f64 + 1.0) * if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+    vec![some(1.0), some(-70.0), vec![-0.0; n]]
+}
+
+/// fmi2GetContinuousStates returns exactly the states fmi2SetContinuousStates
+/// set, bit for bit, also after the inputs and the time change, the
+/// derivatives, event indicators and outputs are read, and Event Mode is
+/// entered. Every Model Exchange FMU. (QuarterCarCorner once returned its
+/// external body's inputs for the body's states.)
+#[test]
+fn continuous_states_read_back_are_those_set() {
+    for fmu in FMUS.iter().map(|s| by_name(s.name)).filter(|f| f.has(true)) {
+        let md = &fmu.md;
+        let (name, nx) = (fmu.spec.name, md.states.len());
+        let inputs = md.real_inputs();
+        let outputs: Vec<Vr> = md.real_outputs().iter().map(|v| v.vr).collect();
+        for x in states_to_set(nx) {
+            let (inst, t) = reach(fmu, true, St::ContinuousTimeMode);
+            let read_back = |when: &str| {
+                let (s, got) = inst.get_continuous_states(nx);
+                assert_eq!(s, OK, "{name}: {when}: {:?}", inst.log.errors());
+                assert_eq!(bits(&got), bits(&x), "{name}: {when}: states {got:?}, set {x:?}");
+            };
+            assert_eq!(inst.set_continuous_states(&x), OK, "{name}: {:?}", inst.log.errors());
+            read_back("right after fmi2SetContinuousStates");
+            for (k, v) in inputs.iter().enumerate() {
+                assert_eq!(inst.set_real(&[v.vr], &[md.valid_value(v, 3.0 + k as f64)]), OK, "{name}: {}", v.name);
+            }
+            read_back("after fmi2SetReal of every input");
+            assert_eq!(inst.set_time(t + 1e-3), OK);
+            assert_eq!(inst.get_derivatives(nx).0, OK);
+            assert_eq!(inst.get_event_indicators(md.number_of_event_indicators).0, OK);
+            assert_eq!(inst.get_real(&outputs).0, OK);
+            read_back("after fmi2SetTime and reading the derivatives, indicators and outputs");
+            assert_eq!(inst.enter_event_mode(), OK);
+            read_back("in Event Mode");
+        }
+    }
+}
+
+/// The same through fmi3SetContinuousStates and fmi3GetContinuousStates,
+/// every FMI 3.0 FMU with Model Exchange.
+#[test]
+fn fmi3_continuous_states_read_back_are_those_set() {
+    for name in h3::FMI3_FMUS {
+        let fmu = h3::by_name(name);
+        if !fmu.kinds().contains(&true) {
+            continue;
+        }
+        let md = &fmu.fmu.md;
+        let nx = fmu.nx();
+        let inputs = md.real_inputs();
+        let outputs: Vec<Vr> = md.real_outputs().iter().map(|v| v.vr).collect();
+        for x in states_to_set(nx) {
+            let (inst, t) = reach3(fmu, true, h3::default_setup(fmu), St3::ContinuousTimeMode);
+            let read_back = |when: &str| {
+                let (s, got) = inst.get_array(0, nx);
+                assert_eq!(s, h3::OK, "{name}: {when}: {:?}", inst.log.errors());
+                assert_eq!(bits(&got), bits(&x), "{name}: {when}: states {got:?}, set {x:?}");
+            };
+            assert_eq!(inst.set_states(&x), h3::OK, "{name}: {:?}", inst.log.errors());
+            read_back("right after fmi3SetContinuousStates");
+            for (k, v) in inputs.iter().enumerate() {
+                assert_eq!(inst.set_f64(&[v.vr], &[md.valid_value(v, 3.0 + k as f64)]), h3::OK, "{name}: {}", v.name);
+            }
+            read_back("after fmi3SetFloat64 of every input");
+            assert_eq!(inst.set_time(t + 1e-3), h3::OK);
+            assert_eq!(inst.get_array(1, nx).0, h3::OK);
+            assert_eq!(inst.get_array(2, fmu.indicators.len()).0, h3::OK);
+            assert_eq!(inst.get_f64(&outputs).0, h3::OK);
+            read_back("after fmi3SetTime and reading the derivatives, indicators and outputs");
+            assert_eq!(inst.enter_event_mode(), h3::OK);
+            read_back("in Event Mode");
+        }
+    }
+}
