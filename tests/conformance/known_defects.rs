@@ -287,6 +287,26 @@ fn not_real(md: &ModelDescription) -> Vec<(String, Vr)> {
     mistyped.chain([(unknown.to_string(), unknown)]).collect()
 }
 
+/// What no directional derivative is of, or by, each with the word its
+/// refusal names: [`not_real`] and the Real parameters (for an FMU without
+/// directional derivatives, "not provided").
+fn neither_known_nor_unknown(md: &ModelDescription, provides: bool) -> Vec<(String, Vr)> {
+    let params = md.vars.iter().filter(|v| v.ty == Ty::Real && v.causality == "parameter");
+    let params = params.map(|v| (if provides { v.name.clone() } else { "not provided".into() }, v.vr));
+    not_real(md).into_iter().chain(params).collect()
+}
+
+/// The unknowns (Real outputs; in ME the state derivatives too) and the
+/// knowns (Real inputs; in ME the states too) of directional derivatives.
+fn unknowns_and_knowns(md: &ModelDescription, me: bool) -> (Vec<Vr>, Vec<Vr>) {
+    let real = |vr: &&Vr| md.var(**vr).is_some_and(|v| v.ty == Ty::Real);
+    let ders: &[Vr] = if me { &md.derivatives } else { &[] };
+    let states: &[Vr] = if me { &md.states } else { &[] };
+    let unknowns = md.outputs.iter().filter(real).chain(ders).copied().collect();
+    let knowns = md.real_inputs().iter().map(|v| v.vr).chain(states.iter().copied()).collect();
+    (unknowns, knowns)
+}
+
 /// fmi2GetDirectionalDerivative on `c`, with a seed of ones.
 fn directional_derivative(fmu: &crate::harness::Fmu, c: Component, unknowns: &[Vr], knowns: &[Vr]) -> Status {
     let seed = vec![1.0; knowns.len()];
@@ -376,6 +396,57 @@ fn an_fmi3_derivative_with_one_empty_list_still_checks_the_other() {
                         let what = format!("{} unknowns {unknowns:?}, knowns {knowns:?}", kind_name(me));
                         refused3(&inst, &what, &[fmi3_name(adjoint), &word], |_| {
                             fmi3_derivative(&inst, adjoint, &unknowns, &knowns)
+                        });
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A directional derivative of what is no unknown, or by what is no known,
+/// is refused whatever the other value reference is: every such variable
+/// against every known and every unknown, each interface, every FMU.
+/// (QuarterCarCorner once returned fmi2OK for a Boolean unknown by an
+/// external body's state, whose partials it knew to be 0 without looking
+/// at the unknown.)
+#[test]
+fn a_directional_derivative_of_no_unknown_or_by_no_known_is_refused() {
+    for fmu in FMUS.iter().map(|s| by_name(s.name)) {
+        for me in fmu.kinds() {
+            let provides = fmu.md.interface(me).unwrap().provides_directional_derivative;
+            let (unknowns, knowns) = unknowns_and_knowns(&fmu.md, me);
+            for (word, bad) in neither_known_nor_unknown(&fmu.md, provides) {
+                let pairs = knowns.iter().map(|k| (bad, *k)).chain(unknowns.iter().map(|u| (*u, bad)));
+                for (unknown, known) in pairs {
+                    let (inst, _) = reach(fmu, me, running(me));
+                    let what = format!("{} unknown {unknown}, known {known}", kind_name(me));
+                    refused(&inst, &what, &["fmi2GetDirectionalDerivative", &word], |c| {
+                        directional_derivative(fmu, c, &[unknown], &[known])
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// The same for both FMI 3.0 derivative functions, every FMI 3.0 FMU.
+#[test]
+fn an_fmi3_derivative_of_no_unknown_or_by_no_known_is_refused() {
+    for name in h3::FMI3_FMUS {
+        let fmu = h3::by_name(name);
+        let md = &fmu.fmu.md;
+        for me in fmu.kinds() {
+            let provides = md.interface(me).unwrap().provides_directional_derivative;
+            let (unknowns, knowns) = unknowns_and_knowns(md, me);
+            for (word, bad) in neither_known_nor_unknown(md, provides) {
+                let pairs = knowns.iter().map(|k| (bad, *k)).chain(unknowns.iter().map(|u| (*u, bad)));
+                for (unknown, known) in pairs {
+                    for adjoint in [false, true] {
+                        let (inst, _) = reach3(fmu, me, h3::default_setup(fmu), fmi3_running(me));
+                        let what = format!("{} unknown {unknown}, known {known}", kind_name(me));
+                        refused3(&inst, &what, &[fmi3_name(adjoint), &word], |_| {
+                            fmi3_derivative(&inst, adjoint, &[unknown], &[known])
                         });
                     }
                 }
