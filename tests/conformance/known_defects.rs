@@ -534,3 +534,45 @@ fn fmi3_continuous_states_read_back_are_those_set() {
         }
     }
 }
+
+/// Over a step in which some inputs follow the slopes fmi2SetRealInputDerivatives
+/// gave them, the inputs without one keep their bits, -0.0 included: every
+/// input at -0.0 (where its range takes 0) beside each input with a slope,
+/// over two steps. Every Co-Simulation FMU with canInterpolateInputs (FMI
+/// 3.0 has no input derivatives). (QuarterCarCorner once read the held
+/// -0.0 back as +0.0: -0.0 + 0.0 · h.)
+#[test]
+fn inputs_held_beside_a_ramped_one_keep_their_bits() {
+    for fmu in FMUS.iter().map(|s| by_name(s.name)) {
+        if !fmu.md.cs.as_ref().is_some_and(|cs| cs.can_interpolate_inputs) {
+            continue;
+        }
+        let name = fmu.spec.name;
+        let inputs = fmu.md.real_inputs();
+        let takes_zero = |v: &&&crate::spec::Var| v.min.is_none_or(|m| m <= 0.0) && v.max.is_none_or(|m| m >= 0.0);
+        for ramped in &inputs {
+            let held: Vec<Vr> = inputs.iter().filter(|v| v.vr != ramped.vr).filter(takes_zero).map(|v| v.vr).collect();
+            if held.is_empty() {
+                continue;
+            }
+            let (inst, mut t) = reach(fmu, false, St::StepComplete);
+            assert_eq!(inst.set_real(&held, &vec![-0.0; held.len()]), OK, "{name}: {:?}", inst.log.errors());
+            assert_eq!(
+                inst.set_real_input_derivatives(&[ramped.vr], &[1], &[0.5]),
+                OK,
+                "{name}: {:?}",
+                inst.log.errors()
+            );
+            for step in 1..=2 {
+                assert_eq!(inst.do_step(t, 1e-3), OK, "{name}: {:?}", inst.log.errors());
+                t += 1e-3;
+                let got = inst.real(&held);
+                assert!(
+                    got.iter().all(|v| v.to_bits() == (-0.0_f64).to_bits()),
+                    "{name}: after step {step} with {} ramped, the inputs {held:?} held at -0.0 read {got:?}",
+                    ramped.name
+                );
+            }
+        }
+    }
+}
