@@ -4,7 +4,7 @@
 #   scripts/valgrind.sh            # c_abi, complete_fmi, fmu_state, bad_input, conformance (200 random sequences per FMU), robustness
 #   scripts/valgrind.sh c_abi      # only the named test binaries
 #
-# robustness runs its cases one by one, as its own child processes do (ROBUSTNESS_CASE=…), against
+# robustness runs its cases one by one, as its own child processes do (the case's test with ROBUSTNESS_CASE=…), against
 # QuarterCar and Skyhook, through their FMI 2.0 and FMI 3.0 exports: forgotten_states (a master that never frees its FMU states: every byte
 # must be freed with the instances) and the cases of bogus, stale and foreign handles and pointers
 # (any read of freed or foreign memory is an error).
@@ -27,7 +27,15 @@ cargo build --release --lib --quiet -p quartercar -p skyhook
 export QUARTERCAR_SO="$PWD/target/release/libquartercar.so"
 export SKYHOOK_SO="$PWD/target/release/libskyhook.so"
 libs=("$QUARTERCAR_SO" "$SKYHOOK_SO")
-robustness_cases=(forgotten_states bogus_state_handles other_instance_states other_fmu_states freed_instance two_threads)
+# Each robustness case with its test (tests/robustness.rs), which its child process runs.
+robustness_cases=(
+    forgotten_states:states_never_freed_go_with_their_instance
+    bogus_state_handles:invalid_state_handles_are_refused_without_a_crash
+    other_instance_states:states_of_another_instance_are_usable_through_any_instance
+    other_fmu_states:states_of_the_other_fmu_are_refused
+    freed_instance:freed_and_bogus_instances_are_refused_without_a_crash
+    two_threads:a_second_call_in_an_instance_is_refused
+)
 # conformance: a smaller random run (valgrind is some 30 times slower); it
 # creates, serializes and frees thousands of FMU states.
 export CONFORMANCE_SEQUENCES="${CONFORMANCE_SEQUENCES:-200}"
@@ -50,11 +58,11 @@ for t in "${tests[@]}"; do
         env=()
         args=(--test-threads=1)
         if [ "$t" = robustness ]; then
-            IFS=: read -r case_name k fmi <<<"$run"
+            IFS=: read -r case_name test_name k fmi <<<"$run"
             name="robustness-$case_name-$k-fmi$fmi"
             env=(ROBUSTNESS_CASE="$case_name" ROBUSTNESS_FMU="$k" ROBUSTNESS_FMI="$fmi" ROBUSTNESS_LIB="${libs[$k]}"
                 ROBUSTNESS_OTHER_LIB="${libs[$((1 - k))]}")
-            args=(child --exact --nocapture --test-threads=1)
+            args=("$test_name" --exact --nocapture --test-threads=1)
         fi
         log="target/valgrind/$name.log"
         echo "== $name: ${env[*]} valgrind --leak-check=full --error-exitcode=1 --errors-for-leak-kinds=definite,indirect $exe ${args[*]}"

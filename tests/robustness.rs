@@ -5,11 +5,13 @@
 //! never frees, calls on freed or bogus instance pointers, and two calls in
 //! one instance at once (from two threads, or re-entering from the logger).
 //!
-//! Each case runs in a child process (this executable, re-run with
-//! `ROBUSTNESS_CASE` and `ROBUSTNESS_LIB` set), so a crash of the FMU is a
-//! failed test with the child's output, not an aborted harness. The child's
-//! last line is `robustness case <name> passed`; the parent checks it and the
-//! exit status. docs/robustness.md lists what is caught and what is not.
+//! Each case runs in a child process (this executable, re-run with the
+//! case's own test as its only test and `ROBUSTNESS_CASE` and
+//! `ROBUSTNESS_LIB` set), so a crash of the FMU is a failed test with the
+//! child's output, not an aborted harness. The child's last line is
+//! `robustness case <name> passed`; the parent checks it, that the child's
+//! harness ran one test, and the exit status. docs/robustness.md lists what
+//! is caught and what is not.
 //!
 //! `scripts/valgrind.sh robustness` runs the `forgotten_states` case under
 //! valgrind (no definitely or indirectly lost bytes).
@@ -990,11 +992,12 @@ fn library(k: usize) -> PathBuf {
 }
 
 /// Run `case` in a child process against the FMI `fmi` (2 or 3) exports
-/// of FMU `k` (the other FMU for the cross-FMU case).
-fn run_case(case: &str, k: usize, fmi: u8) {
+/// of FMU `k` (the other FMU for the cross-FMU case): this executable again,
+/// running only `test`, the calling test itself (see [`all`]).
+fn run_case(test: &str, case: &str, k: usize, fmi: u8) {
     let exe = std::env::current_exe().unwrap();
     let mut cmd = Command::new(&exe);
-    cmd.args(["child", "--exact", "--ignored", "--nocapture", "--test-threads=1"])
+    cmd.args([test, "--exact", "--nocapture", "--test-threads=1"])
         .env("ROBUSTNESS_CASE", case)
         .env("ROBUSTNESS_FMU", k.to_string())
         .env("ROBUSTNESS_FMI", fmi.to_string())
@@ -1004,7 +1007,7 @@ fn run_case(case: &str, k: usize, fmi: u8) {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        // The child's harness ran the one child test, and the case said it passed.
+        // The child's harness ran the one test, and the case said it passed.
         out.status.success()
             && stdout.contains("test result: ok. 1 passed")
             && stdout.contains(&format!("robustness case {case} passed")),
@@ -1014,22 +1017,24 @@ fn run_case(case: &str, k: usize, fmi: u8) {
     );
 }
 
-/// `case` against both FMUs, through their FMI 2.0 and their FMI 3.0 exports.
-fn all(case: &str) {
+/// The test `test` of `case`: in the parent, `case` against both FMUs,
+/// through their FMI 2.0 and their FMI 3.0 exports, each in a child process
+/// running `test` again; in that child (`ROBUSTNESS_CASE` set), the case.
+fn all(test: &str, case: &str) {
+    if let Ok(asked) = std::env::var("ROBUSTNESS_CASE") {
+        assert_eq!(asked, case, "ROBUSTNESS_CASE names another case than the test {test} runs");
+        return child(case);
+    }
     for k in 0..FMUS.len() {
         for fmi in [2, 3] {
-            run_case(case, k, fmi);
+            run_case(test, case, k, fmi);
         }
     }
 }
 
-/// The child: runs the case named by `ROBUSTNESS_CASE`. Only in a child
-/// process of `run_case` (ignored otherwise, so it never counts as a pass);
-/// run without a case it fails.
-#[test]
-#[ignore = "the child process of the robustness tests (run_case runs it with --ignored)"]
-fn child() {
-    let case = std::env::var("ROBUSTNESS_CASE").expect("a child runs a case: ROBUSTNESS_CASE is not set");
+/// The child: runs `case` on the FMU and FMI version of `ROBUSTNESS_FMU`,
+/// `ROBUSTNESS_FMI` and `ROBUSTNESS_LIB`, and says it passed.
+fn child(case: &str) {
     let k: usize = std::env::var("ROBUSTNESS_FMU").unwrap().parse().unwrap();
     let fmi = std::env::var("ROBUSTNESS_FMI").unwrap();
     let (path, other) =
@@ -1047,57 +1052,36 @@ fn child() {
     }
     let shown = if fmi == "3" {
         let lib = Lib3::load(Path::new(&path), &guid);
-        run_named(&case, &lib, &Lib3::load(Path::new(&other), &other_guid));
+        run_named(case, &lib, &Lib3::load(Path::new(&other), &other_guid));
         lib.path.clone()
     } else {
         let lib = Lib2::load(Path::new(&path), &guid);
-        run_named(&case, &lib, &Lib2::load(Path::new(&other), &other_guid));
+        run_named(case, &lib, &Lib2::load(Path::new(&other), &other_guid));
         lib.path.clone()
     };
     println!("{} FMI {fmi} ({}): robustness case {case} passed", FMUS[k].0, shown.display());
 }
 
-#[test]
-fn invalid_state_handles_are_refused_without_a_crash() {
-    all("bogus_state_handles");
+/// A test per case, each given its own name: its children run it again.
+macro_rules! cases {
+    ($($test:ident: $case:literal;)*) => {
+        $(
+            #[test]
+            fn $test() {
+                all(stringify!($test), $case);
+            }
+        )*
+    };
 }
 
-#[test]
-fn a_state_passed_itself_to_free_is_freed_with_a_warning() {
-    all("state_passed_itself_to_free");
-}
-
-#[test]
-fn states_of_another_instance_are_usable_through_any_instance() {
-    all("other_instance_states");
-}
-
-#[test]
-fn states_of_the_other_fmu_are_refused() {
-    all("other_fmu_states");
-}
-
-#[test]
-fn states_never_freed_go_with_their_instance() {
-    all("forgotten_states");
-}
-
-#[test]
-fn freed_and_bogus_instances_are_refused_without_a_crash() {
-    all("freed_instance");
-}
-
-#[test]
-fn a_second_call_in_an_instance_is_refused() {
-    all("two_threads");
-}
-
-#[test]
-fn two_threads_hammering_one_instance_do_not_corrupt_it() {
-    all("hammer");
-}
-
-#[test]
-fn a_library_unloaded_under_a_live_instance_stays_loaded() {
-    all("reload");
+cases! {
+    invalid_state_handles_are_refused_without_a_crash: "bogus_state_handles";
+    a_state_passed_itself_to_free_is_freed_with_a_warning: "state_passed_itself_to_free";
+    states_of_another_instance_are_usable_through_any_instance: "other_instance_states";
+    states_of_the_other_fmu_are_refused: "other_fmu_states";
+    states_never_freed_go_with_their_instance: "forgotten_states";
+    freed_and_bogus_instances_are_refused_without_a_crash: "freed_instance";
+    a_second_call_in_an_instance_is_refused: "two_threads";
+    two_threads_hammering_one_instance_do_not_corrupt_it: "hammer";
+    a_library_unloaded_under_a_live_instance_stays_loaded: "reload";
 }
