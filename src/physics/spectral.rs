@@ -735,10 +735,13 @@ pub fn augmented_matrices(a: &M4, h: f64) -> StepMatrices {
     }
 }
 
+/// The (m, q) of two 2×2 blocks and the rounding errors of the q.
+type Blocks = ([(f64, f64); 2], [f64; 2]);
+
 /// (m, q) of the two 2×2 diagonal blocks when A has no coupling between
 /// states 0, 1 and 2, 3 (the body-fixed model), from the entries themselves,
 /// and the rounding errors of the q.
-fn diagonal_blocks(a: &M4) -> Option<([(f64, f64); 2], [f64; 2])> {
+fn diagonal_blocks(a: &M4) -> Option<Blocks> {
     let coupled = (0..2).any(|r| (2..4).any(|c| a[(r, c)] != 0.0 || a[(c, r)] != 0.0));
     if coupled {
         return None;
