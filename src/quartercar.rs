@@ -13,7 +13,7 @@ use crate::physics::metrics::{
 use crate::physics::model::{NU, NX, Stop, inp, out, st};
 use crate::physics::solver::CanonicalStep;
 use crate::physics::{
-    Flag, Input, Mode, Output, Param, Parameters, Road, RoadClock, RoadParams, RoadType, Simulator, State,
+    Flag, Input, Mode, Output, Param, ParamError, Parameters, Road, RoadClock, RoadParams, RoadType, Simulator, State,
 };
 use serde::{Deserialize, Serialize};
 
@@ -399,6 +399,50 @@ fn state_index(var: RealVar) -> Option<usize> {
     md::CONTINUOUS_STATES.iter().position(|(s, _)| *s == var)
 }
 
+/// Why a Real may not take a value now.
+#[derive(Debug)]
+enum Refusal {
+    /// Its causality and variability forbid setting it in this phase.
+    NotNow(&'static str),
+    /// A parameter's own rule.
+    Parameter(ParamError),
+    NotFinite,
+    /// Outside modelDescription.xml's [min, max].
+    OutOfRange(f64, f64),
+}
+
+impl Refusal {
+    fn text(self, var: RealVar, value: f64) -> String {
+        let name = var.name();
+        match self {
+            Self::NotNow(why) => format!("{name} {why}"),
+            Self::Parameter(e) => e.to_string(),
+            Self::NotFinite => format!("{name} = {value} refused: must be finite"),
+            Self::OutOfRange(lo, hi) => {
+                format!("{name} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml")
+            }
+        }
+    }
+}
+
+/// Whether `var` may be set to `value` in `phase`, and if not, why.
+fn refusal(var: RealVar, value: f64, phase: Phase) -> Option<Refusal> {
+    if let Err(why) = phase.may_set(var.causality(), var.variability()) {
+        return Some(Refusal::NotNow(why));
+    }
+    match role(var) {
+        Role::Parameter(p) => {
+            if let Err(e) = p.check(value) {
+                return Some(Refusal::Parameter(e));
+            }
+        }
+        _ if !value.is_finite() => return Some(Refusal::NotFinite),
+        _ => {}
+    }
+    let (lo, hi) = var.range();
+    (value < lo || value > hi).then_some(Refusal::OutOfRange(lo, hi))
+}
+
 fn real(vr: u32) -> Result<RealVar, String> {
     RealVar::from_vr(vr).ok_or_else(|| no_variable::<QuarterCar>(vr, "Real"))
 }
@@ -624,6 +668,22 @@ impl QuarterCar {
         true
     }
 
+    /// One checked parameter; the same value keeps the cached discretizations.
+    fn set_parameter(&mut self, p: Param, value: f64) {
+        let mut params = *self.sim.parameters();
+        if params.get(p).to_bits() != value.to_bits() && params.set(p, value).is_ok() {
+            self.set_parameters(&params);
+        }
+    }
+
+    /// One checked road parameter.
+    fn set_road_parameter(&mut self, r: RoadReal, value: f64) {
+        if r.get(&self.road).to_bits() != value.to_bits() {
+            *r.slot(&mut self.road) = value;
+            self.road_changed();
+        }
+    }
+
     /// New parameters (already checked).
     fn set_parameters(&mut self, p: &Parameters) {
         self.sim.set_parameters(p);
@@ -779,39 +839,21 @@ impl Model for QuarterCar {
     }
 
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
-        let var = real(vr)?;
-        phase.may_set(var.causality(), var.variability()).map_err(|why| format!("{} {why}", var.name()))?;
-        match role(var) {
-            Role::Parameter(p) => p.check(value).map_err(|e| e.to_string())?,
-            _ if !value.is_finite() => return Err(format!("{} = {value} refused: must be finite", var.name())),
-            _ => {}
+        // The checks carry no text; the reason is worded only for a refusal.
+        match RealVar::from_vr(vr) {
+            Some(var) => match refusal(var, value, phase) {
+                None => Ok(()),
+                Some(why) => Err(why.text(var, value)),
+            },
+            None => Err(no_variable::<Self>(vr, "Real")),
         }
-        let (lo, hi) = var.range();
-        if value < lo || value > hi {
-            return Err(format!(
-                "{} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml",
-                var.name()
-            ));
-        }
-        Ok(())
     }
 
     fn set_real(&mut self, vr: u32, value: f64) {
         let Some(var) = RealVar::from_vr(vr) else { return };
         match role(var) {
-            Role::Parameter(p) => {
-                // Same value: keep the cached discretizations.
-                let mut params = *self.sim.parameters();
-                if params.get(p).to_bits() != value.to_bits() && params.set(p, value).is_ok() {
-                    self.set_parameters(&params);
-                }
-            }
-            Role::Road(r) => {
-                if r.get(&self.road).to_bits() != value.to_bits() {
-                    *r.slot(&mut self.road) = value;
-                    self.road_changed();
-                }
-            }
+            Role::Parameter(p) => self.set_parameter(p, value),
+            Role::Road(r) => self.set_road_parameter(r, value),
             Role::Input(i) => {
                 self.u[i] = value;
                 self.invalidate();
