@@ -155,12 +155,44 @@ pub struct Piece<'a> {
 }
 
 impl Piece<'_> {
-    /// Value and time derivative at t.
+    /// Value and time derivative at t, each sinusoid evaluated directly and
+    /// summed with compensation (the reference the advanced phasors are
+    /// held to: its own rounding stays near one ulp of the sum).
     pub fn eval(&self, t: f64) -> (f64, f64) {
-        self.sines.iter().fold((self.c0 + self.c1 * t, self.c1), |(y, v), s| {
+        let (mut y, mut v) = (Sum::of(self.c0 + self.c1 * t), Sum::of(self.c1));
+        for s in self.sines {
             let (a, b) = s.eval(t);
-            (y + a, v + b)
-        })
+            y.add(a);
+            v.add(b);
+        }
+        (y.value(), v.value())
+    }
+}
+
+/// A sum with Neumaier's compensation: the rounding error of each addition
+/// is kept and added back once.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Sum {
+    sum: f64,
+    error: f64,
+}
+
+impl Sum {
+    /// The sum of one term.
+    pub fn of(v: f64) -> Self {
+        Self { sum: v, error: 0.0 }
+    }
+
+    /// Add a term.
+    pub fn add(&mut self, v: f64) {
+        let t = self.sum + v;
+        self.error += if self.sum.abs() >= v.abs() { (self.sum - t) + v } else { (v - t) + self.sum };
+        self.sum = t;
+    }
+
+    /// The compensated sum.
+    pub fn value(self) -> f64 {
+        self.sum + self.error
     }
 }
 

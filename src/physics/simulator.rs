@@ -7,7 +7,7 @@
 //! sinusoids, obeys ż = A z + B u + E u̇ + g with u linear in time, which
 //! [`Discretization::step_affine`] steps exactly. Switching functions are
 //! checked at least every [`CHECK_INTERVAL`]; a sign change is located on the
-//! exact solution (Illinois regula falsi) to [`SWITCH_TOLERANCE`] and the step
+//! exact solution (Illinois regula falsi) to [`LOCATE_TOLERANCE`] and the step
 //! continues from there in the new mode. So the result does not depend on the
 //! communication step size. With no profile and no nonlinearity the step is
 //! the plain linear one.
@@ -17,22 +17,28 @@
 //! sub-step); [`Simulator::set_direct_sums`] evaluates each sinusoid
 //! directly instead, the reference the tests compare with.
 //!
-//! A switch is seen where a guard changes sign between two checks: a
-//! lift-off shorter than the check interval (on a rough road, fractions of
-//! a millisecond) is seen by a master whose steps put a check inside it,
-//! and not by one whose steps do not.
+//! A switch is seen where a guard changes sign between two checks, or
+//! where it is ≥ 0 at both but falls at the first and rises at the second
+//! and dips below 0 in between (a lift-off shorter than a sub-step, on a
+//! rough road fractions of a millisecond): every step size sees it.
 
 use super::model::{Input, Mode, NX, Output, State, StateSpace, Stop, inp, st};
 use super::params::Parameters;
 use super::phasor::{RoadClock, RoadPhasors};
-use super::road::{Piece, Road};
+use super::road::{Piece, Road, Sum};
 use super::solver::{Discretization, Solver, SolverError};
 use nalgebra::{Complex, SMatrix, SVector};
 
 /// Switching functions are evaluated at least this often \[s\].
 pub const CHECK_INTERVAL: f64 = 1e-3;
-/// Switching instants are located to this accuracy \[s\].
+/// Events this close to a step's end end no step \[s\].
 pub const SWITCH_TOLERANCE: f64 = 1e-14;
+/// Switching instants are located to this accuracy \[s\]: the derivatives
+/// jump at a switch, so an instant off by δ puts the velocities off by the
+/// jump times δ (at 1e-14 s, 1.8e-12 of the wheel's RMS on class E); below
+/// about 1e-17 s the guards' own rounding (1e-12 N of a 4 kN tyre load
+/// changing at 1e5 N/s) stalls the search.
+pub const LOCATE_TOLERANCE: f64 = 1e-16;
 /// A step needing more sub-steps than this (10⁴ s at 1 ms) is refused.
 const MAX_SUB_STEPS: f64 = 1e7;
 /// More switches than this in one step means chattering: the step fails.
@@ -312,12 +318,18 @@ impl Simulator {
         if piece.sines.is_empty() {
             return State::zeros();
         }
+        // Summed with compensation, as `Piece::eval`: the reference's own
+        // rounding stays far below what it is held against.
         let phasors = &self.modes[mode.index()].phasors;
-        piece.sines.iter().zip(phasors).fold(State::zeros(), |acc, (s, g)| {
+        let mut acc = [Sum::default(); NX];
+        for (s, g) in piece.sines.iter().zip(phasors) {
             let (sn, cs) = super::road::phase_sin_cos(s.omega, t, s.phase);
             let z = Complex::new(cs, sn);
-            acc + g.map(|c| (c * z).im)
-        })
+            for (a, c) in acc.iter_mut().zip(g.iter()) {
+                a.add((c * z).im);
+            }
+        }
+        State::from_fn(|i, _| acc[i].value())
     }
 
     /// X_p in `mode` and the road (y, ẏ) at t on `piece`, directly (no
@@ -473,8 +485,9 @@ impl Simulator {
         Ok((report, stopped))
     }
 
-    /// The earliest guard that goes from ≥ 0 at sa to < 0 at sb, located on
-    /// the exact solution: (time after sa just past the switch, slot).
+    /// The earliest guard that goes from ≥ 0 at sa to < 0 at sb, or that is
+    /// ≥ 0 at both but dips below 0 in between, located on the exact
+    /// solution: (time after sa just past the switch, slot).
     /// `ends`: x, X_p and the road piece's (y, ẏ) at sa and at sb.
     #[allow(clippy::too_many_arguments)]
     fn first_switch(
@@ -493,22 +506,46 @@ impl Simulator {
         }
         let total = |t: f64, (y, v): (f64, f64)| (y + u[inp::Y_S] + du[inp::Y_S] * (t - t0), v + du[inp::Y_S]);
         let [(xa, xp_a, road_a), (xb, _, road_b)] = ends;
-        let ga = self.guards(m, xa, total(sa, road_a));
-        let gb = self.guards(m, xb, total(sb, road_b));
+        // The guards' rates at x, t with the total road (y, ẏ); the road's ÿ
+        // is not carried, so in contact the tyre damper's d_R·ÿ is left out
+        // (the rates only tell where a guard may dip between two checks).
+        let rates = |x: &State, t: f64, (y, v): (f64, f64)| {
+            let mut ut = u + du * (t - t0);
+            ut[inp::Y_S] = y;
+            let mut dut = *du;
+            dut[inp::Y_S] = v;
+            let xdot = self.model(m).derivative(x, &ut, &dut);
+            self.guard_rates(m, x, &xdot, [y, v, 0.0])
+        };
+        let (road_a, road_b) = (total(sa, road_a), total(sb, road_b));
+        let ga = self.guards(m, xa, road_a);
+        let gb = self.guards(m, xb, road_b);
+        let mut rates_at_ends = None;
         let mut best: Option<(f64, usize)> = None;
         for slot in 0..3 {
-            if !(ga[slot] >= 0.0 && gb[slot] < 0.0) {
-                continue;
-            }
-            let g = |tau: f64| -> Result<f64, SolverError> {
+            let g_and_rate = |tau: f64| -> Result<(f64, f64), SolverError> {
                 let d = self.modes[m.index()].solver.exact(tau)?;
                 let (x, road) = self.propagate(&d, m, piece, xa, xp_a, u, du, t0, sa);
-                Ok(self.guards(m, &x, total(sa + tau, road))[slot])
+                let road = total(sa + tau, road);
+                Ok((self.guards(m, &x, road)[slot], rates(&x, sa + tau, road)[slot]))
             };
-            let (mut lo, mut hi, mut flo, mut fhi) = (0.0, sb - sa, ga[slot], gb[slot]);
+            let g = |tau: f64| g_and_rate(tau).map(|(g, _)| g);
+            let (mut hi, mut fhi) = (sb - sa, gb[slot]);
+            if !(ga[slot] >= 0.0 && gb[slot] < 0.0) {
+                if !(ga[slot] >= 0.0 && gb[slot] >= 0.0) {
+                    continue;
+                }
+                let (ra, rb): &([f64; 3], [f64; 3]) =
+                    rates_at_ends.get_or_insert_with(|| (rates(xa, sa, road_a), rates(xb, sb, road_b)));
+                match Self::dip((ga[slot], ra[slot]), (gb[slot], rb[slot]), sb - sa, &g_and_rate)? {
+                    Some((tau, f)) => (hi, fhi) = (tau, f),
+                    None => continue,
+                }
+            }
+            let (mut lo, mut flo) = (0.0, ga[slot]);
             let mut side = 0i8;
             for _ in 0..200 {
-                if hi - lo <= SWITCH_TOLERANCE {
+                if hi - lo <= LOCATE_TOLERANCE {
                     break;
                 }
                 let mut mid = (lo * fhi - hi * flo) / (fhi - flo);
@@ -536,6 +573,76 @@ impl Simulator {
         }
         Ok(best)
     }
+
+    /// A guard ≥ 0 at both ends of a sub-step of length `span` that falls
+    /// at the start and rises at the end has a minimum inside: a lift-off or
+    /// stop contact shorter than the sub-step. The minimum is sought where
+    /// the cubic through the known values and rates puts it, on the exact
+    /// solution (`g_and_rate`), a few times; Some((τ, g(τ))) with
+    /// g(τ) < 0 when the guard dips below 0 there.
+    fn dip(
+        (ga, ra): (f64, f64),
+        (gb, rb): (f64, f64),
+        span: f64,
+        g_and_rate: &dyn Fn(f64) -> Result<(f64, f64), SolverError>,
+    ) -> Result<Option<(f64, f64)>, SolverError> {
+        if !(ra < 0.0 && rb > 0.0) {
+            return Ok(None);
+        }
+        // Known (τ, g, ġ), sorted by τ: the minimum lies between the last
+        // falling one and the first rising one.
+        let mut points = [(0.0, ga, ra), (span, gb, rb), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)];
+        for len in 2..5 {
+            let k = points[..len].iter().position(|p| p.2 > 0.0).unwrap_or(len - 1).max(1);
+            let ((t0, g0, r0), (t1, g1, r1)) = (points[k - 1], points[k]);
+            let (tau, predicted) = cubic_minimum((g0, r0), (g1, r1), t1 - t0);
+            // A minimum the cubic puts well above 0 is no contact change.
+            if predicted > 0.5 * g0.min(g1) || !(tau > 0.0 && tau < t1 - t0) {
+                return Ok(None);
+            }
+            let (g, r) = g_and_rate(t0 + tau)?;
+            if g < 0.0 {
+                return Ok(Some((t0 + tau, g)));
+            }
+            points.copy_within(k..len, k + 1);
+            points[k] = (t0 + tau, g, r);
+        }
+        Ok(None)
+    }
+}
+
+/// The minimum over [0, d] of the cubic with value and rate (g0, r0) at 0
+/// and (g1, r1) at d: (where, value), from nine samples refined by Newton
+/// steps on the cubic's derivative.
+fn cubic_minimum((g0, r0): (f64, f64), (g1, r1): (f64, f64), d: f64) -> (f64, f64) {
+    // Hermite form in s = τ/d.
+    let p = |s: f64| {
+        let (s2, s3) = (s * s, s * s * s);
+        g0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+            + d * r0 * (s3 - 2.0 * s2 + s)
+            + g1 * (3.0 * s2 - 2.0 * s3)
+            + d * r1 * (s3 - s2)
+    };
+    let dp = |s: f64| {
+        6.0 * (g0 - g1) * (s * s - s) + d * r0 * (3.0 * s * s - 4.0 * s + 1.0) + d * r1 * (3.0 * s * s - 2.0 * s)
+    };
+    let ddp = |s: f64| 6.0 * (g0 - g1) * (2.0 * s - 1.0) + d * r0 * (6.0 * s - 4.0) + d * r1 * (6.0 * s - 2.0);
+    let mut best = (0.0, g0);
+    for k in 1..=8 {
+        let s = k as f64 / 8.0;
+        if p(s) < best.1 {
+            best = (s, p(s));
+        }
+    }
+    let mut s = best.0;
+    for _ in 0..4 {
+        let c = ddp(s);
+        if c > 0.0 {
+            s = (s - dp(s) / c).clamp(0.0, 1.0);
+        }
+    }
+    let best = if p(s) < best.1 { (s, p(s)) } else { best };
+    (best.0 * d, best.1)
 }
 
 #[cfg(test)]
@@ -762,21 +869,15 @@ mod tests {
             assert!(!lift_off || n > 20, "class {class}: the wheel must leave the road often ({n} switches)");
             let rel = worst.component_div(&rms);
             eprintln!("class {class}, lift-off {lift_off}: {n} switches, worst/RMS {rel:.2e}");
-            // With frequent lift-off the wheel's outputs differ by up to
-            // 1.6e-12 of their RMS at steps with a switch (the two sum the
-            // sinusoids in different orders); 1e-12 elsewhere.
-            let bound = if lift_off { 2e-12 } else { 1e-12 };
-            assert!(rel.iter().all(|r| *r <= bound), "class {class}: {rel:e}");
+            assert!(rel.iter().all(|r| *r <= 1e-12), "class {class}: {rel:e}");
         }
     }
 
     #[test]
     fn iso_results_do_not_depend_on_the_step_size() {
-        // h = 1 ms and 0.5 ms at their common points over 20 s: y_A, y_R.
-        // With lift-off only the end is compared: a lift-off shorter than
-        // the guard check interval (1 ms) is seen by the finer steps alone
-        // (see the module documentation), so the paths differ in between.
-        for (class, lift_off) in [(2, false), (5, false), (5, true)] {
+        // h = 1 ms and 0.5 ms at their common points over 20 s: y_A, y_R,
+        // also with lift-off (lift-offs shorter than a sub-step included).
+        for (class, lift_off) in [(2, false), (5, false), (2, true), (5, true)] {
             let mut coarse = Vec::new();
             iso_run(&mut iso(class, lift_off), 1e-3, 20.0, false, &mut |_, x, _, _| coarse.push(*x));
             let (mut worst, mut end): (f64, f64) = (0.0, 0.0);
@@ -788,8 +889,7 @@ mod tests {
                 }
             });
             eprintln!("class {class}, lift-off {lift_off}: 1 ms vs 0.5 ms {worst:.2e} m, at 20 s {end:.2e} m");
-            assert!(end <= 1e-11, "class {class}: {end:e} m at 20 s");
-            assert!(lift_off || worst <= 1e-11, "class {class}: {worst:e} m");
+            assert!(worst <= 1e-11, "class {class}, lift-off {lift_off}: {worst:e} m");
         }
     }
 
