@@ -1,7 +1,9 @@
 """Drive an instantiated FMU2Slave or FMU2Model into a running state: the
-parameter setting and initialization that several test files share."""
+parameter setting and initialization that several test files share; and the
+Co-Simulation run through fmpy that they read outputs from."""
 
-from quartercar_reference import INPUT_VRS, VR
+from fmpy import simulate_fmu
+from quartercar_reference import INPUT_VRS, OUTPUTS, VR
 
 BOOLEANS = ("bodyFixed", "tireLiftOff", "bodyExternal")
 
@@ -24,3 +26,15 @@ def initialize(fmu, overrides=None, u0=(0.0, 0.0)):
     fmu.setReal(INPUT_VRS, list(u0))
     fmu.exitInitializationMode()
     return fmu
+
+
+def cs_run(fmu_path, start_values, interval, stop_time=1.0, extra=("y_road",)):
+    """fmpy's Co-Simulation run of the FMU: the outputs and `extra` at every `interval`."""
+    return simulate_fmu(
+        fmu_path,
+        fmi_type="CoSimulation",
+        start_values=start_values,
+        output_interval=interval,
+        stop_time=stop_time,
+        output=OUTPUTS + list(extra),
+    )

@@ -22,9 +22,9 @@ import math
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
-from scipy.integrate import solve_ivp
-
+from fmu_driver import cs_run
 from quartercar_reference import OUTPUTS, VR, params, static_tire_load
+from scipy.integrate import solve_ivp
 
 # The brief's bump: 0.1 m half-sine over 0.5 m at 15 m/s (33 ms), from 0.05 s.
 BUMP = {"roadType": 3, "roadHeight": 0.1, "roadLength": 0.5, "v": 15.0, "roadStart": 0.05}
@@ -38,14 +38,7 @@ F_STATIC = static_tire_load(params())
 
 
 def cs(fmu_path, start_values, interval, stop_time=1.0):
-    return simulate_fmu(
-        fmu_path,
-        fmi_type="CoSimulation",
-        start_values=start_values,
-        output_interval=interval,
-        stop_time=stop_time,
-        output=OUTPUTS + ["y_road", "contact"],
-    )
+    return cs_run(fmu_path, start_values, interval, stop_time, extra=("y_road", "contact"))
 
 
 def me(fmu_path, start_values, stop_time=1.0, rtol=1e-10):

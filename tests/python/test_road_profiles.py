@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import scipy.signal
 from fmpy import simulate_fmu
-
+from fmu_driver import cs_run
 from quartercar_reference import (
     OUTPUTS,
     ROAD_TYPES,
@@ -65,14 +65,7 @@ def pieces(kind, feature=FEATURE):
 @functools.lru_cache(maxsize=None)
 def _run(fmu_path, kind, car, interval, stop_time=T_END, extra=()):
     start_values = {**CARS[car], "roadType": ROAD_TYPES[kind], **FEATURE, **dict(extra)}
-    return simulate_fmu(
-        fmu_path,
-        fmi_type="CoSimulation",
-        start_values=start_values,
-        output_interval=interval,
-        stop_time=stop_time,
-        output=OUTPUTS + ["y_road"],
-    )
+    return cs_run(fmu_path, start_values, interval, stop_time)
 
 
 @pytest.fixture

@@ -9,8 +9,7 @@ tireLiftOff over a 0.1 m bump the hybrid DOP853 reference of test_contact.
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
-
+from fmu_driver import cs_run
 from quartercar_reference import (
     OUTPUTS,
     ROAD_TYPES,
@@ -38,14 +37,7 @@ STEP = {"roadType": ROAD_TYPES["step"], "roadHeight": 0.05, "roadStart": 0.1234}
 
 
 def cs(fmu_path, start_values, interval=1e-3, stop_time=1.0):
-    return simulate_fmu(
-        fmu_path,
-        fmi_type="CoSimulation",
-        start_values=start_values,
-        output_interval=interval,
-        stop_time=stop_time,
-        output=OUTPUTS + ["y_road", "contact", "wheelLoad"],
-    )
+    return cs_run(fmu_path, start_values, interval, stop_time, extra=("y_road", "contact", "wheelLoad"))
 
 
 @pytest.mark.parametrize("config", list(CONFIGS))
