@@ -530,14 +530,20 @@ impl Simulator {
                 Ok((self.guards(m, &x, road)[slot], rates(&x, sa + tau, road)[slot]))
             };
             let g = |tau: f64| g_and_rate(tau).map(|(g, _)| g);
-            let (mut hi, mut fhi) = (sb - sa, gb[slot]);
-            if !(ga[slot] >= 0.0 && gb[slot] < 0.0) {
-                if !(ga[slot] >= 0.0 && gb[slot] >= 0.0) {
-                    continue;
-                }
-                let (ra, rb): &([f64; 3], [f64; 3]) =
-                    rates_at_ends.get_or_insert_with(|| (rates(xa, sa, road_a), rates(xb, sb, road_b)));
-                match Self::dip((ga[slot], ra[slot]), (gb[slot], rb[slot]), sb - sa, &g_and_rate)? {
+            if !(ga[slot] >= 0.0 && gb[slot].is_finite()) {
+                continue;
+            }
+            let (ra, rb): &([f64; 3], [f64; 3]) =
+                rates_at_ends.get_or_insert_with(|| (rates(xa, sa, road_a), rates(xb, sb, road_b)));
+            let (a, b) = ((ga[slot], ra[slot]), (gb[slot], rb[slot]));
+            let (mut hi, mut fhi, mut guess) = (sb - sa, gb[slot], f64::NAN);
+            if gb[slot] < 0.0 {
+                // The first estimate from the cubic through the ends' values
+                // and rates: over a whole sub-step the guard is curved, and
+                // the secant's first steps would be slow.
+                guess = cubic_zero(a, b, sb - sa);
+            } else {
+                match Self::dip(a, b, sb - sa, &g_and_rate)? {
                     Some((tau, f)) => (hi, fhi) = (tau, f),
                     None => continue,
                 }
@@ -548,7 +554,8 @@ impl Simulator {
                 if hi - lo <= LOCATE_TOLERANCE {
                     break;
                 }
-                let mut mid = (lo * fhi - hi * flo) / (fhi - flo);
+                let mut mid = if guess.is_nan() { (lo * fhi - hi * flo) / (fhi - flo) } else { guess };
+                guess = f64::NAN;
                 if !(mid > lo && mid < hi) {
                     mid = 0.5 * (lo + hi);
                 }
@@ -609,6 +616,33 @@ impl Simulator {
         }
         Ok(None)
     }
+}
+
+/// The first zero in (0, d) of the cubic with value and rate (g0, r0) at 0
+/// and (g1, r1) at d, g0 ≥ 0 > g1 (by bisection on the cubic alone).
+fn cubic_zero((g0, r0): (f64, f64), (g1, r1): (f64, f64), d: f64) -> f64 {
+    let p = |s: f64| {
+        let (s2, s3) = (s * s, s * s * s);
+        g0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+            + d * r0 * (s3 - 2.0 * s2 + s)
+            + g1 * (3.0 * s2 - 2.0 * s3)
+            + d * r1 * (s3 - s2)
+    };
+    // The first of eight sample intervals where it changes sign, then halved.
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for k in 1..=8 {
+        let s = k as f64 / 8.0;
+        if p(s) < 0.0 {
+            hi = s;
+            break;
+        }
+        lo = s;
+    }
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if p(mid) < 0.0 { hi = mid } else { lo = mid }
+    }
+    0.5 * (lo + hi) * d
 }
 
 /// The minimum over [0, d] of the cubic with value and rate (g0, r0) at 0
