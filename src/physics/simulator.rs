@@ -414,7 +414,7 @@ impl Simulator {
     /// and a road breakpoint. When `event` returns true the step ends there
     /// and the event time is returned with x and mode at it; when it always
     /// returns false the result is `step`'s. Events within
-    /// [`SWITCH_TOLERANCE`] of the step's end end no step.
+    /// [`SWITCH_TOLERANCE`] of the step's start or end end no step.
     #[allow(clippy::too_many_arguments)]
     pub fn step_events(
         &mut self,
@@ -475,7 +475,10 @@ impl Simulator {
             if !switched {
                 ta = tb;
             }
-            if t_end - ta > SWITCH_TOLERANCE && event(ta) {
+            // An event within SWITCH_TOLERANCE of either end ends no step: a
+            // step of a few ulps (a road breakpoint at t + 5e-324) is none a
+            // master or the ride metrics could take.
+            if t_end - ta > SWITCH_TOLERANCE && ta - t > SWITCH_TOLERANCE && event(ta) {
                 stopped = Some(ta);
                 break;
             }
