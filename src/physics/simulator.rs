@@ -621,16 +621,17 @@ impl Simulator {
     }
 }
 
+/// The cubic (Hermite form) with value and rate (g0, r0) at 0 and (g1, r1)
+/// at d, at s = τ/d.
+fn hermite((g0, r0): (f64, f64), (g1, r1): (f64, f64), d: f64, s: f64) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    g0 * (2.0 * s3 - 3.0 * s2 + 1.0) + d * r0 * (s3 - 2.0 * s2 + s) + g1 * (3.0 * s2 - 2.0 * s3) + d * r1 * (s3 - s2)
+}
+
 /// The first zero in (0, d) of the cubic with value and rate (g0, r0) at 0
 /// and (g1, r1) at d, g0 ≥ 0 > g1 (by bisection on the cubic alone).
 fn cubic_zero((g0, r0): (f64, f64), (g1, r1): (f64, f64), d: f64) -> f64 {
-    let p = |s: f64| {
-        let (s2, s3) = (s * s, s * s * s);
-        g0 * (2.0 * s3 - 3.0 * s2 + 1.0)
-            + d * r0 * (s3 - 2.0 * s2 + s)
-            + g1 * (3.0 * s2 - 2.0 * s3)
-            + d * r1 * (s3 - s2)
-    };
+    let p = |s: f64| hermite((g0, r0), (g1, r1), d, s);
     // The first of eight sample intervals where it changes sign, then halved.
     let (mut lo, mut hi) = (0.0, 1.0);
     for k in 1..=8 {
@@ -652,14 +653,7 @@ fn cubic_zero((g0, r0): (f64, f64), (g1, r1): (f64, f64), d: f64) -> f64 {
 /// and (g1, r1) at d: (where, value), from nine samples refined by Newton
 /// steps on the cubic's derivative.
 fn cubic_minimum((g0, r0): (f64, f64), (g1, r1): (f64, f64), d: f64) -> (f64, f64) {
-    // Hermite form in s = τ/d.
-    let p = |s: f64| {
-        let (s2, s3) = (s * s, s * s * s);
-        g0 * (2.0 * s3 - 3.0 * s2 + 1.0)
-            + d * r0 * (s3 - 2.0 * s2 + s)
-            + g1 * (3.0 * s2 - 2.0 * s3)
-            + d * r1 * (s3 - s2)
-    };
+    let p = |s: f64| hermite((g0, r0), (g1, r1), d, s);
     let dp = |s: f64| {
         6.0 * (g0 - g1) * (s * s - s) + d * r0 * (3.0 * s * s - 4.0 * s + 1.0) + d * r1 * (3.0 * s * s - 2.0 * s)
     };
