@@ -8,10 +8,9 @@
 //! How: this test binary installs a counting `#[global_allocator]` and links
 //! the crate as an rlib, so the FMU code runs in this process and uses this
 //! allocator. (A cdylib loaded with dlopen would bring its own Rust global
-//! allocator, which this one cannot see.) The calls go through
-//! `quartercar::fmi::api`, the functions every `extern "C" fn fmi2…` export
-//! delegates to in one line (the export module of `export_fmi2!` is private),
-//! with the same C-level arguments a master passes.
+//! allocator, which this one cannot see.) The calls go to the exported
+//! `extern "C" fn fmi2…` themselves (`quartercar::fmi2_exports`), with the
+//! same C-level arguments a master passes.
 //!
 //! Counting is per thread (a thread-local switch), so the test harness and
 //! tests running in parallel on other threads do not disturb the count.
@@ -26,13 +25,12 @@
     all(target_os = "windows", target_arch = "x86_64")
 ))]
 
-use quartercar::fmi::api;
-use quartercar::fmi::types::{
+use fmi2::types::{
     FMI2_CO_SIMULATION, FMI2_MODEL_EXCHANGE, fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Component, fmi2Status,
     fmi2Type,
 };
+use quartercar::fmi2_exports as api;
 use quartercar::md::{self, RealVar};
-use quartercar::quartercar::QuarterCar;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::{CString, c_char, c_void};
@@ -103,7 +101,7 @@ fn counted<R>(total: &mut u64, f: impl FnOnce() -> R) -> R {
 }
 
 // ---------------------------------------------------------------------------
-// An instance driven through quartercar::fmi::api
+// An instance driven through quartercar::fmi2_exports
 // ---------------------------------------------------------------------------
 
 /// Log calls received (the logger itself does not allocate).
@@ -157,7 +155,7 @@ impl Fmu {
         let guid = CString::new(md::GUID).unwrap();
         // SAFETY: valid strings and callbacks (the instance copies them).
         let c = unsafe {
-            api::instantiate::<QuarterCar>(
+            api::fmi2Instantiate(
                 c"alloc".as_ptr(),
                 kind,
                 guid.as_ptr(),
@@ -171,11 +169,11 @@ impl Fmu {
         before_init(c);
         // SAFETY: live instance.
         unsafe {
-            assert_eq!(api::setup_experiment::<QuarterCar>(c, 0, 0.0, 0.0, 0, 0.0), OK);
-            assert_eq!(api::enter_initialization_mode::<QuarterCar>(c), OK);
-            assert_eq!(api::exit_initialization_mode::<QuarterCar>(c), OK);
+            assert_eq!(api::fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!(api::fmi2EnterInitializationMode(c), OK);
+            assert_eq!(api::fmi2ExitInitializationMode(c), OK);
             if kind == FMI2_MODEL_EXCHANGE {
-                assert_eq!(api::enter_continuous_time_mode::<QuarterCar>(c), OK);
+                assert_eq!(api::fmi2EnterContinuousTimeMode(c), OK);
             }
         }
         Self(c)
@@ -184,45 +182,35 @@ impl Fmu {
     fn set_real(&self, vr: &[u32], v: &[f64]) -> fmi2Status {
         assert_eq!(vr.len(), v.len());
         // SAFETY: live instance; arrays of equal length.
-        unsafe { api::set_real::<QuarterCar>(self.0, vr.as_ptr(), vr.len(), v.as_ptr()) }
+        unsafe { api::fmi2SetReal(self.0, vr.as_ptr(), vr.len(), v.as_ptr()) }
     }
 
     fn get_real(&self, vr: &[u32], out: &mut [f64]) -> fmi2Status {
         assert_eq!(vr.len(), out.len());
         // SAFETY: live instance; arrays of equal length.
-        unsafe { api::get_real::<QuarterCar>(self.0, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        unsafe { api::fmi2GetReal(self.0, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
     }
 
     fn do_step(&self, t: f64, h: f64) -> fmi2Status {
         // SAFETY: live instance.
-        unsafe { api::do_step::<QuarterCar>(self.0, t, h, 1) }
+        unsafe { api::fmi2DoStep(self.0, t, h, 1) }
     }
 
     fn set_input_derivatives(&self, vr: &[u32], order: &[i32], v: &[f64]) -> fmi2Status {
         // SAFETY: live instance; arrays of equal length.
-        unsafe {
-            api::set_real_input_derivatives::<QuarterCar>(self.0, vr.as_ptr(), vr.len(), order.as_ptr(), v.as_ptr())
-        }
+        unsafe { api::fmi2SetRealInputDerivatives(self.0, vr.as_ptr(), vr.len(), order.as_ptr(), v.as_ptr()) }
     }
 
     fn get_output_derivatives(&self, vr: &[u32], order: &[i32], out: &mut [f64]) -> fmi2Status {
         // SAFETY: live instance; arrays of equal length.
-        unsafe {
-            api::get_real_output_derivatives::<QuarterCar>(
-                self.0,
-                vr.as_ptr(),
-                vr.len(),
-                order.as_ptr(),
-                out.as_mut_ptr(),
-            )
-        }
+        unsafe { api::fmi2GetRealOutputDerivatives(self.0, vr.as_ptr(), vr.len(), order.as_ptr(), out.as_mut_ptr()) }
     }
 }
 
 impl Drop for Fmu {
     fn drop(&mut self) {
         // SAFETY: created by fmi2Instantiate, freed once.
-        unsafe { api::free_instance::<QuarterCar>(self.0) }
+        unsafe { api::fmi2FreeInstance(self.0) }
     }
 }
 
@@ -341,11 +329,11 @@ fn model_exchange_derivatives_allocate_nothing() {
         let t = k as f64 * 1e-4;
         // SAFETY: live ME instance in continuous-time mode; arrays of 4.
         unsafe {
-            ok &= counted(&mut set_time, || api::set_time::<QuarterCar>(c, t)) == OK;
-            ok &= counted(&mut set_x, || api::set_continuous_states::<QuarterCar>(c, x.as_ptr(), 4)) == OK;
-            ok &= counted(&mut get_dx, || api::get_derivatives::<QuarterCar>(c, dx.as_mut_ptr(), 4)) == OK;
-            ok &= counted(&mut get_dx, || api::get_derivatives::<QuarterCar>(c, dx.as_mut_ptr(), 4)) == OK;
-            ok &= counted(&mut get_x, || api::get_continuous_states::<QuarterCar>(c, x_out.as_mut_ptr(), 4)) == OK;
+            ok &= counted(&mut set_time, || api::fmi2SetTime(c, t)) == OK;
+            ok &= counted(&mut set_x, || api::fmi2SetContinuousStates(c, x.as_ptr(), 4)) == OK;
+            ok &= counted(&mut get_dx, || api::fmi2GetDerivatives(c, dx.as_mut_ptr(), 4)) == OK;
+            ok &= counted(&mut get_dx, || api::fmi2GetDerivatives(c, dx.as_mut_ptr(), 4)) == OK;
+            ok &= counted(&mut get_x, || api::fmi2GetContinuousStates(c, x_out.as_mut_ptr(), 4)) == OK;
         }
         ok &= x_out == x;
     }
@@ -369,9 +357,9 @@ fn contact_model_and_iso_road_steps_allocate_nothing() {
         let (ints, iv) = ([md::IntegerVar::roadType.vr(), md::IntegerVar::roadClass.vr()], [7, 6]);
         // SAFETY: live instance; arrays of equal length.
         unsafe {
-            assert_eq!(api::set_boolean::<QuarterCar>(c, bools.as_ptr(), 1, bv.as_ptr()), OK);
-            assert_eq!(api::set_real::<QuarterCar>(c, reals.as_ptr(), 1, rv.as_ptr()), OK);
-            assert_eq!(api::set_integer::<QuarterCar>(c, ints.as_ptr(), 2, iv.as_ptr()), OK);
+            assert_eq!(api::fmi2SetBoolean(c, bools.as_ptr(), 1, bv.as_ptr()), OK);
+            assert_eq!(api::fmi2SetReal(c, reals.as_ptr(), 1, rv.as_ptr()), OK);
+            assert_eq!(api::fmi2SetInteger(c, ints.as_ptr(), 2, iv.as_ptr()), OK);
         }
     };
     let fmu = Fmu::new_with(FMI2_CO_SIMULATION, false, set_up);
@@ -392,9 +380,7 @@ fn contact_model_and_iso_road_steps_allocate_nothing() {
         t += h;
         let mut contact = [1];
         // SAFETY: live instance; arrays of 1.
-        unsafe {
-            api::get_boolean::<QuarterCar>(fmu.0, [md::BooleanVar::contact.vr()].as_ptr(), 1, contact.as_mut_ptr())
-        };
+        unsafe { api::fmi2GetBoolean(fmu.0, [md::BooleanVar::contact.vr()].as_ptr(), 1, contact.as_mut_ptr()) };
         lifted_off += usize::from(contact[0] == 0);
     }
     assert!(ok, "a call failed");

@@ -6,9 +6,9 @@
 //! How: this binary installs a `#[global_allocator]` that keeps the bytes
 //! live per thread (allocated minus freed, a thread-local switch), and links
 //! the crate as an rlib, so the FMU code runs in this process on this
-//! allocator (see tests/alloc.rs). The calls go through `quartercar::fmi::api`
-//! and `fmi3::api`, the functions the `extern "C"` exports delegate to in one
-//! line. One-time allocations of the process (the registries' tables) are
+//! allocator (see tests/alloc.rs). The calls go to the exported `extern "C"`
+//! functions themselves (`quartercar::fmi2_exports`, `quartercar::fmi3_exports`).
+//! One-time allocations of the process (the registries' tables) are
 //! made by a first life that is not counted; every later life must come out
 //! at exactly 0 bytes. `the_count_sees_forgotten_states` shows that the count
 //! fails where a state is left: the same life without the instance's free.
@@ -21,13 +21,12 @@
     all(target_os = "windows", target_arch = "x86_64")
 ))]
 
-use quartercar::fmi::api as api2;
-use quartercar::fmi::types::{
+use fmi2::types::{
     FMI2_CO_SIMULATION, FMI2_MODEL_EXCHANGE, fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Component, fmi2Status,
     fmi2Type,
 };
+use quartercar::fmi2_exports as api2;
 use quartercar::md;
-use quartercar::quartercar::QuarterCar;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::{CString, c_char, c_void};
@@ -142,27 +141,26 @@ fn forgetful_life2(kind: fmi2Type, n: usize) -> (fmi2Component, Vec<*mut c_void>
     // SAFETY: valid strings and callbacks (the instance copies them); every
     // other pointer points to a live local of the right size.
     unsafe {
-        let c =
-            api2::instantiate::<QuarterCar>(c"forgetful".as_ptr(), kind, guid.as_ptr(), c"".as_ptr(), &callbacks, 0, 1);
+        let c = api2::fmi2Instantiate(c"forgetful".as_ptr(), kind, guid.as_ptr(), c"".as_ptr(), &callbacks, 0, 1);
         assert!(!c.is_null());
-        assert_eq!(api2::setup_experiment::<QuarterCar>(c, 0, 0.0, 0.0, 0, 0.0), OK2);
-        assert_eq!(api2::enter_initialization_mode::<QuarterCar>(c), OK2);
-        assert_eq!(api2::exit_initialization_mode::<QuarterCar>(c), OK2);
+        assert_eq!(api2::fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK2);
+        assert_eq!(api2::fmi2EnterInitializationMode(c), OK2);
+        assert_eq!(api2::fmi2ExitInitializationMode(c), OK2);
         let mut states = Vec::new();
         for k in 0..n {
             if kind == FMI2_CO_SIMULATION {
-                assert_eq!(api2::do_step::<QuarterCar>(c, k as f64 * 1e-3, 1e-3, 1), OK2);
+                assert_eq!(api2::fmi2DoStep(c, k as f64 * 1e-3, 1e-3, 1), OK2);
             }
             let mut s = null_mut();
-            assert_eq!(api2::get_fmu_state::<QuarterCar>(c, &mut s), OK2);
+            assert_eq!(api2::fmi2GetFMUstate(c, &mut s), OK2);
             states.push(s);
         }
         let mut size = 0;
-        assert_eq!(api2::serialized_fmu_state_size::<QuarterCar>(c, states[0], &mut size), OK2);
+        assert_eq!(api2::fmi2SerializedFMUstateSize(c, states[0], &mut size), OK2);
         let mut bytes = vec![0u8; size];
-        assert_eq!(api2::serialize_fmu_state::<QuarterCar>(c, states[0], bytes.as_mut_ptr().cast(), size), OK2);
+        assert_eq!(api2::fmi2SerializeFMUstate(c, states[0], bytes.as_mut_ptr().cast(), size), OK2);
         let mut s = null_mut();
-        assert_eq!(api2::deserialize_fmu_state::<QuarterCar>(c, bytes.as_ptr().cast(), size, &mut s), OK2);
+        assert_eq!(api2::fmi2DeSerializeFMUstate(c, bytes.as_ptr().cast(), size, &mut s), OK2);
         states.push(s);
         (c, states)
     }
@@ -170,15 +168,15 @@ fn forgetful_life2(kind: fmi2Type, n: usize) -> (fmi2Component, Vec<*mut c_void>
 
 fn free2(c: fmi2Component) {
     // SAFETY: a live instance of this FMU.
-    unsafe { api2::free_instance::<QuarterCar>(c) }
+    unsafe { api2::fmi2FreeInstance(c) }
 }
 
 // ---------------------------------------------------------------------------
 // FMI 3.0
 // ---------------------------------------------------------------------------
 
-use fmi3::api as api3;
 use fmi3::types::{fmi3Instance, fmi3Status};
+use quartercar::fmi3_exports as api3;
 
 unsafe extern "C" fn quiet3(_: *mut c_void, _: fmi3Status, _: *const c_char, _: *const c_char) {}
 
@@ -193,17 +191,9 @@ fn forgetful_life3(me: bool, n: usize) -> (fmi3Instance, Vec<*mut c_void>) {
     // live local of the right size.
     unsafe {
         let c = if me {
-            api3::instantiate_model_exchange::<QuarterCar>(
-                name,
-                token.as_ptr(),
-                c"".as_ptr(),
-                0,
-                1,
-                null_mut(),
-                Some(quiet3),
-            )
+            api3::fmi3InstantiateModelExchange(name, token.as_ptr(), c"".as_ptr(), 0, 1, null_mut(), Some(quiet3))
         } else {
-            api3::instantiate_co_simulation::<QuarterCar>(
+            api3::fmi3InstantiateCoSimulation(
                 name,
                 token.as_ptr(),
                 c"".as_ptr(),
@@ -219,26 +209,26 @@ fn forgetful_life3(me: bool, n: usize) -> (fmi3Instance, Vec<*mut c_void>) {
             )
         };
         assert!(!c.is_null());
-        assert_eq!(api3::enter_initialization_mode::<QuarterCar>(c, 0, 0.0, 0.0, 0, 0.0), OK3);
-        assert_eq!(api3::exit_initialization_mode::<QuarterCar>(c), OK3);
+        assert_eq!(api3::fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0), OK3);
+        assert_eq!(api3::fmi3ExitInitializationMode(c), OK3);
         let mut states = Vec::new();
         for k in 0..n {
             if !me {
                 let (mut event, mut terminate, mut early, mut last) = (0, 0, 0, 0.0);
                 let t = k as f64 * 1e-3;
-                let s = api3::do_step::<QuarterCar>(c, t, 1e-3, 1, &mut event, &mut terminate, &mut early, &mut last);
+                let s = api3::fmi3DoStep(c, t, 1e-3, 1, &mut event, &mut terminate, &mut early, &mut last);
                 assert_eq!(s, OK3);
             }
             let mut s = null_mut();
-            assert_eq!(api3::get_fmu_state::<QuarterCar>(c, &mut s), OK3);
+            assert_eq!(api3::fmi3GetFMUState(c, &mut s), OK3);
             states.push(s);
         }
         let mut size = 0;
-        assert_eq!(api3::serialized_fmu_state_size::<QuarterCar>(c, states[0], &mut size), OK3);
+        assert_eq!(api3::fmi3SerializedFMUStateSize(c, states[0], &mut size), OK3);
         let mut bytes = vec![0u8; size];
-        assert_eq!(api3::serialize_fmu_state::<QuarterCar>(c, states[0], bytes.as_mut_ptr(), size), OK3);
+        assert_eq!(api3::fmi3SerializeFMUState(c, states[0], bytes.as_mut_ptr(), size), OK3);
         let mut s = null_mut();
-        assert_eq!(api3::deserialize_fmu_state::<QuarterCar>(c, bytes.as_ptr(), size, &mut s), OK3);
+        assert_eq!(api3::fmi3DeserializeFMUState(c, bytes.as_ptr(), size, &mut s), OK3);
         states.push(s);
         (c, states)
     }
@@ -246,7 +236,7 @@ fn forgetful_life3(me: bool, n: usize) -> (fmi3Instance, Vec<*mut c_void>) {
 
 fn free3(c: fmi3Instance) {
     // SAFETY: a live instance of this FMU.
-    unsafe { api3::free_instance::<QuarterCar>(c) }
+    unsafe { api3::fmi3FreeInstance(c) }
 }
 
 // ---------------------------------------------------------------------------

@@ -29,22 +29,9 @@ pub const FMI2_TRUE: fmi2Boolean = 1;
 /// fmi2False.
 pub const FMI2_FALSE: fmi2Boolean = 0;
 
-/// fmi2Status.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum fmi2Status {
-    /// All well.
-    fmi2OK = 0,
-    /// Things are not quite right, but the computation can continue.
-    fmi2Warning = 1,
-    /// The call was refused; the master may try something else.
-    fmi2Discard = 2,
-    /// The instance cannot continue.
-    fmi2Error = 3,
-    /// All instances are unusable.
-    fmi2Fatal = 4,
-    /// Asynchronous step in progress.
-    fmi2Pending = 5,
+fmi_core::c_status! {
+    /// fmi2Status (fmi2Pending: an asynchronous step in progress, never here).
+    fmi2Status { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending = 5 }
 }
 
 /// fmi2Type: what the master instantiates.

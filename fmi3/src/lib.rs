@@ -1,14 +1,8 @@
-//! The FMI 3.0 layer: C types, the instance with its state machine, and the
-//! exported functions. Like the `fmi2` crate it is generic over
-//! [`Model`], so every model of this workspace (QuarterCar, Skyhook) gets the
-//! FMI 3.0 exports through one [`export_fmi3!`] line beside its
-//! `export_fmi2!`: one binary then serves both FMUs (the fmi2* and fmi3*
-//! symbols do not clash, and each FMU's XML names only its own).
-//!
-//! Every export is a one-line delegation to [`api`], where each function runs
-//! through one guarded entry point ([`guard::guarded`]): null and foreign
-//! instance pointers are refused, the state machine is checked, panics are
-//! caught, and errors move the instance to Terminated with a logged reason.
+//! The FMI 3.0 layer over the FMI core (`fmi-core`): the C types
+//! ([`types`]), the state-machine masks ([`state`]), the few functions FMI
+//! 3.0 has alone ([`api`]) and one export table ([`export_fmi3!`]), as the
+//! FMI 2.0 layer has. One binary serves both FMUs: the fmi2* and fmi3*
+//! symbols do not clash, and each FMU's XML names only its own.
 //!
 //! Two kinds of variable belong to this layer rather than to the model,
 //! because FMI 3.0 declares them and FMI 2.0 does not: the independent
@@ -18,729 +12,357 @@
 
 #![warn(missing_docs)]
 
-pub mod api;
-pub mod fmu_state;
-pub mod guard;
-pub mod instance;
-pub mod logger;
-pub mod registry;
-pub mod start_values;
 pub mod state;
 pub mod types;
 
-pub use fmu_model::{Causality, Log, Model, NoLog, Phase, Severity, Variability, no_variable};
-pub use instance::Instance;
-pub use logger::Logger;
-pub use state::{Kind, State};
+pub use fmi_core;
+
+use fmi_core::logger::c_string;
+use fmi_core::{Allowed, Instance, Model, State, Status, Version};
+use std::ffi::{CStr, c_void};
+use types::*;
 
 /// Value reference of the independent variable `time` (no model uses 0).
 pub const TIME_VR: u32 = 0;
 /// Value reference of event indicator 0; indicator k is this + k.
 pub const EVENT_INDICATOR_VR: u32 = 1_000_000;
 
+/// FMI 3.0 as the core sees it.
+pub struct Fmi3;
+
+impl Version for Fmi3 {
+    const TYPES: (&'static str, &'static str) = ("Float64", "Int32");
+    const ARRAYS: (&'static str, &'static str, &'static str) = ("valueReferences[]", "values[]", "orders[]");
+    const HANDLE: (&'static str, &'static str) = ("FMUState", "fmi3FMUState");
+
+    /// `time` and the event indicators.
+    fn own_real<M: Model>(inst: &mut Instance<M>, vr: u32) -> Option<f64> {
+        if vr == TIME_VR {
+            return Some(inst.time);
+        }
+        let k = vr.checked_sub(EVENT_INDICATOR_VR)? as usize;
+        if k >= M::NUMBER_OF_EVENT_INDICATORS {
+            return None;
+        }
+        let mut z = vec![0.0; M::NUMBER_OF_EVENT_INDICATORS];
+        inst.model.get_event_indicators(&mut z);
+        Some(z[k])
+    }
+
+    fn refuse_set<M: Model>(vr: u32) -> Option<String> {
+        let k = vr.checked_sub(EVENT_INDICATOR_VR).map(|k| k as usize);
+        if vr == TIME_VR {
+            Some("time is the independent variable and cannot be set".into())
+        } else if k.is_some_and(|k| k < M::NUMBER_OF_EVENT_INDICATORS) {
+            Some(format!("value reference {vr} is an event indicator and cannot be set"))
+        } else {
+            None
+        }
+    }
+
+    const TOKEN: (&'static str, &'static [u8; 8]) = ("instantiationToken", b"FMI3STAT");
+    const STATES: (State, State) = (State::StepMode, State::Terminated);
+    const RESTORABLE: (Allowed, Allowed) = state::RESTORABLE;
+    const SAVES_INITIALIZED: bool = true;
+
+    unsafe fn emit(callback: usize, env: *mut c_void, name: &CStr, status: Status, category: &CStr, message: &str) {
+        type Logger = unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String);
+        // SAFETY: registered from the importer's fmi3LogMessageCallback, never 0 here.
+        let cb = unsafe { std::mem::transmute::<usize, Logger>(callback) };
+        // The instance name leads, as FMI 2.0's logger argument did.
+        let msg = c_string(&format!("[{}] {message}", name.to_string_lossy()));
+        // SAFETY: both strings are NUL-terminated and live across the call.
+        unsafe { cb(env, status.into(), category.as_ptr(), msg.as_ptr()) }
+    }
+}
+
+/// The functions the export table calls: the core's, and those FMI 3.0
+/// has alone.
+pub mod api {
+    #![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
+    pub use fmi_core::api::*;
+
+    use super::types::*;
+    use fmi_core::guard::{guarded, slice_in};
+    use fmi_core::instance::Events;
+    use fmi_core::{Allowed, Kind, Registered, Status, Version};
+    use std::ffi::c_void;
+
+    /// Why fmi3GetVariableDependencies and fmi3GetNumberOfVariableDependencies refuse.
+    pub const DEPENDENCIES: &str = "variable dependencies are given by modelDescription.xml's ModelStructure only";
+    /// The derivative arrays as messages name them.
+    pub const DERIVATIVE_ARRAYS: [&str; 4] = ["unknowns[]", "knowns[]", "seed[]", "sensitivity[]"];
+    /// Why the configuration modes are never entered.
+    pub const STRUCTURAL: &str = "this FMU has no structural parameters";
+
+    /// What both instantiation functions take.
+    pub type Common =
+        (fmi3String, fmi3String, fmi3String, fmi3Boolean, fmi3InstanceEnvironment, fmi3LogMessageCallback);
+
+    unsafe fn instantiation(
+        (name, token, resources, logging_on, env, log): Common,
+        kind: Kind,
+        events: Events,
+    ) -> Instantiation {
+        // SAFETY: null or NUL-terminated per the contract.
+        unsafe {
+            Instantiation {
+                kind,
+                name: string(name),
+                token: string(token),
+                resources: string(resources).filter(|p| !p.is_empty()).map(Into::into),
+                logging_on: logging_on != 0,
+                callback: (log.map_or(0, |f| f as usize), env),
+                events,
+            }
+        }
+    }
+
+    /// fmi3InstantiateModelExchange.
+    pub unsafe fn instantiate_model_exchange<V: Version, M: Registered<V>>(
+        func: &'static str,
+        common: Common,
+    ) -> *mut c_void {
+        unsafe {
+            fmi_core::api::instantiate::<V, M>(
+                func,
+                instantiation(common, Kind::ModelExchange, Events::default()),
+                None,
+            )
+        }
+    }
+
+    /// fmi3InstantiateCoSimulation. Intermediate variables cannot be
+    /// required (no variable has intermediateUpdate = true), nor event mode
+    /// without event indicators (hasEventMode is declared for a model with
+    /// them, xtask/src/fmi3_xml.rs).
+    pub unsafe fn instantiate_co_simulation<V: Version, M: Registered<V>>(
+        func: &'static str,
+        common: Common,
+        (event_mode_used, early_return_allowed): (fmi3Boolean, fmi3Boolean),
+        n_required: usize,
+        intermediate_update: fmi3IntermediateUpdateCallback,
+    ) -> *mut c_void {
+        let (name, callback) = (unsafe { string(common.0) }, (common.5.map_or(0, |f| f as usize), common.4));
+        if n_required > 0 {
+            let why =
+                format!("nRequiredIntermediateVariables = {n_required}, but no variable is an intermediate variable");
+            return refuse_instantiation::<V, M>(func, name, callback, &why);
+        }
+        if event_mode_used != 0 && M::NUMBER_OF_EVENT_INDICATORS == 0 {
+            let why = "eventModeUsed = true, but the FMU declares hasEventMode = false";
+            return refuse_instantiation::<V, M>(func, name, callback, why);
+        }
+        let env = common.4;
+        let intermediate_update = intermediate_update.map(|cb| -> Box<dyn FnMut(f64, bool) -> bool> {
+            Box::new(move |t, can_return_early| {
+                let (mut requested, mut requested_time) = (FMI3_FALSE, t);
+                // SAFETY: the importer's callback with its own environment; both out-pointers are valid locals.
+                unsafe {
+                    cb(
+                        env,
+                        t,
+                        FMI3_FALSE,
+                        FMI3_FALSE,
+                        FMI3_TRUE,
+                        boolean(can_return_early),
+                        &mut requested,
+                        &mut requested_time,
+                    )
+                };
+                requested != 0
+            })
+        });
+        let events = Events {
+            event_mode_used: event_mode_used != 0,
+            early_return_allowed: early_return_allowed != 0,
+            intermediate_update,
+        };
+        unsafe { fmi_core::api::instantiate::<V, M>(func, instantiation(common, Kind::CoSimulation, events), None) }
+    }
+
+    /// fmi3InstantiateScheduledExecution: not declared, always NULL.
+    pub unsafe fn instantiate_scheduled_execution<V: Version, M: Registered<V>>(
+        func: &'static str,
+        common: Common,
+    ) -> *mut c_void {
+        let (name, callback) = (unsafe { string(common.0) }, (common.5.map_or(0, |f| f as usize), common.4));
+        refuse_instantiation::<V, M>(func, name, callback, "this FMU does not declare Scheduled Execution")
+    }
+
+    /// The clock and interval functions: the FMU has no clocks, so every
+    /// value reference is refused (an empty list is fine).
+    pub unsafe fn no_clocks<V: Version, M: Registered<V>>(
+        func: &'static str,
+        allowed: Allowed,
+        c: *mut c_void,
+        vr: *const u32,
+        n_vr: usize,
+    ) -> Status {
+        unsafe {
+            call::<V, M>(func, allowed, c, |_| match slice_in(vr, n_vr, "valueReferences[]")?.first() {
+                None => Ok(()),
+                Some(v) => Err(format!("value reference {v} is not a clock: this FMU has no clocks")),
+            })
+        }
+    }
+
+    /// fmi3UpdateDiscreteStates. ME: switch the modes whose indicators
+    /// crossed, and announce the next time event (a road breakpoint). CS: the
+    /// step located and handled the event already, so nothing changes and no
+    /// time event is announced (the FMU returns early at each one itself).
+    pub unsafe fn update_discrete_states<V: Version, M: Registered<V>>(
+        func: &'static str,
+        allowed: Allowed,
+        c: *mut c_void,
+        flags: [*mut fmi3Boolean; 5],
+        next_time: *mut f64,
+    ) -> Status {
+        const NAMES: [&str; 5] = [
+            "discreteStatesNeedUpdate",
+            "terminateSimulation",
+            "nominalsOfContinuousStatesChanged",
+            "valuesOfContinuousStatesChanged",
+            "nextEventTimeDefined",
+        ];
+        unsafe {
+            call::<V, M>(func, allowed, c, |inst| {
+                if let Some(i) = flags.iter().position(|p| p.is_null()) {
+                    return Err(format!("{}* is NULL", NAMES[i]));
+                }
+                if next_time.is_null() {
+                    return Err("nextEventTime* is NULL".into());
+                }
+                let next = match inst.kind {
+                    Kind::ModelExchange => inst.model.update_discrete_states(),
+                    Kind::CoSimulation => None,
+                };
+                for p in &flags[..4] {
+                    **p = FMI3_FALSE;
+                }
+                *flags[4] = boolean(next.is_some());
+                *next_time = next.unwrap_or(0.0);
+                Ok(())
+            })
+        }
+    }
+
+    /// fmi3DoStep: the outcome through the out-pointers, all checked before
+    /// the step (a refused call changes nothing). A step that would pass a
+    /// defined stopTime ends there with terminateSimulation.
+    pub unsafe fn do_step<V: Version, M: Registered<V>>(
+        func: &'static str,
+        allowed: Allowed,
+        c: *mut c_void,
+        (t, h): (f64, f64),
+        flags: [*mut fmi3Boolean; 3],
+        last_successful_time: *mut f64,
+    ) -> Status {
+        const NAMES: [&str; 3] = ["eventHandlingNeeded*", "terminateSimulation*", "earlyReturn*"];
+        unsafe {
+            guarded::<V, M>(c, func, allowed, |inst| {
+                if let Some(i) = flags.iter().position(|p| p.is_null()) {
+                    return Err(format!("{} is NULL", NAMES[i]));
+                }
+                if last_successful_time.is_null() {
+                    return Err("lastSuccessfulTime* is NULL".into());
+                }
+                let stepped = inst.step(func, t, h)?;
+                let early = stepped.early_return.is_some();
+                *flags[0] = boolean(early && inst.events.event_mode_used);
+                *flags[1] = boolean(stepped.at_stop);
+                *flags[2] = boolean(early);
+                *last_successful_time = inst.time;
+                Ok(Status::Ok)
+            })
+        }
+    }
+}
+
 /// Exports every FMI 3.0 function (common, Model Exchange, Co-Simulation,
-/// and the refusing Scheduled Execution and clock functions) for `$model`.
-/// Invoke once, in the crate that becomes the FMU's cdylib.
+/// and the refusing Scheduled Execution and clock functions) for `$model`:
+/// one row per C function, its C arguments and the [`api`] function it
+/// calls with its allowed states ([`state`]). Invoke once, in the crate
+/// that becomes the FMU's cdylib.
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
-        $crate::fmi3_registry!($model);
-        mod fmi3_exports {
-            #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
-            //! The exported FMI 3.0 functions; each delegates to `fmi3::api`.
-            //! Safety: the importer passes pointers valid per the FMI 3.0 standard.
-            use $crate::api;
-            use $crate::state;
-            use $crate::types::*;
-            type M = $model;
-
-            /// fmi3GetVersion.
-            #[unsafe(no_mangle)]
-            pub extern "C" fn fmi3GetVersion() -> *const fmi3Char {
-                api::version()
-            }
-            /// fmi3SetDebugLogging.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetDebugLogging(
-                c: fmi3Instance,
-                on: fmi3Boolean,
-                n: usize,
-                cats: *const fmi3String,
-            ) -> fmi3Status {
-                unsafe { api::set_debug_logging::<M>(c, on, n, cats) }
-            }
-            /// fmi3InstantiateModelExchange.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3InstantiateModelExchange(
-                name: fmi3String,
-                token: fmi3String,
-                resources: fmi3String,
-                visible: fmi3Boolean,
-                logging_on: fmi3Boolean,
-                env: fmi3InstanceEnvironment,
-                log: fmi3LogMessageCallback,
-            ) -> fmi3Instance {
-                unsafe { api::instantiate_model_exchange::<M>(name, token, resources, visible, logging_on, env, log) }
-            }
-            /// fmi3InstantiateCoSimulation.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
-                name: fmi3String,
-                token: fmi3String,
-                resources: fmi3String,
-                visible: fmi3Boolean,
-                logging_on: fmi3Boolean,
-                event_mode_used: fmi3Boolean,
-                early_return_allowed: fmi3Boolean,
-                required: *const fmi3ValueReference,
-                n_required: usize,
-                env: fmi3InstanceEnvironment,
-                log: fmi3LogMessageCallback,
-                intermediate: fmi3IntermediateUpdateCallback,
-            ) -> fmi3Instance {
-                unsafe {
-                    api::instantiate_co_simulation::<M>(
-                        name,
-                        token,
-                        resources,
-                        visible,
-                        logging_on,
-                        event_mode_used,
-                        early_return_allowed,
-                        required,
-                        n_required,
-                        env,
-                        log,
-                        intermediate,
-                    )
-                }
-            }
-            /// fmi3InstantiateScheduledExecution (not declared: NULL).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
-                name: fmi3String,
-                token: fmi3String,
-                resources: fmi3String,
-                visible: fmi3Boolean,
-                logging_on: fmi3Boolean,
-                env: fmi3InstanceEnvironment,
-                log: fmi3LogMessageCallback,
-                clock_update: fmi3ClockUpdateCallback,
-                lock: fmi3PreemptionCallback,
-                unlock: fmi3PreemptionCallback,
-            ) -> fmi3Instance {
-                unsafe {
-                    api::instantiate_scheduled_execution::<M>(
-                        name,
-                        token,
-                        resources,
-                        visible,
-                        logging_on,
-                        env,
-                        log,
-                        clock_update,
-                        lock,
-                        unlock,
-                    )
-                }
-            }
-            /// fmi3FreeInstance.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3FreeInstance(c: fmi3Instance) {
-                unsafe { api::free_instance::<M>(c) }
-            }
-            /// fmi3EnterInitializationMode.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterInitializationMode(
-                c: fmi3Instance,
-                tol_defined: fmi3Boolean,
-                tol: fmi3Float64,
-                start: fmi3Float64,
-                stop_defined: fmi3Boolean,
-                stop: fmi3Float64,
-            ) -> fmi3Status {
-                unsafe { api::enter_initialization_mode::<M>(c, tol_defined, tol, start, stop_defined, stop) }
-            }
-            /// fmi3ExitInitializationMode.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ExitInitializationMode(c: fmi3Instance) -> fmi3Status {
-                unsafe { api::exit_initialization_mode::<M>(c) }
-            }
-            /// fmi3EnterEventMode.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterEventMode(c: fmi3Instance) -> fmi3Status {
-                unsafe { api::enter_event_mode::<M>(c) }
-            }
-            /// fmi3Terminate.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3Terminate(c: fmi3Instance) -> fmi3Status {
-                unsafe { api::terminate::<M>(c) }
-            }
-            /// fmi3Reset.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3Reset(c: fmi3Instance) -> fmi3Status {
-                unsafe { api::reset::<M>(c) }
-            }
-            /// fmi3GetFloat64.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetFloat64(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                v: *mut fmi3Float64,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::get_float64::<M>(c, vr, n_vr, v, n_v) }
-            }
-            /// fmi3SetFloat64.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetFloat64(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                v: *const fmi3Float64,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::set_float64::<M>(c, vr, n_vr, v, n_v) }
-            }
-            /// fmi3GetInt32.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetInt32(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                v: *mut fmi3Int32,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::get_int32::<M>(c, vr, n_vr, v, n_v) }
-            }
-            /// fmi3SetInt32.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetInt32(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                v: *const fmi3Int32,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::set_int32::<M>(c, vr, n_vr, v, n_v) }
-            }
-            /// fmi3GetBoolean.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetBoolean(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                v: *mut fmi3Boolean,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::get_boolean::<M>(c, vr, n_vr, v, n_v) }
-            }
-            /// fmi3SetBoolean.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetBoolean(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                v: *const fmi3Boolean,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::set_boolean::<M>(c, vr, n_vr, v, n_v) }
-            }
-            /// fmi3GetString.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetString(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                v: *mut fmi3String,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::get_string::<M>(c, vr, n_vr, v, n_v) }
-            }
-            /// fmi3SetString.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetString(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                v: *const fmi3String,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::set_string::<M>(c, vr, n_vr, v, n_v) }
-            }
-            $crate::__fmi3_no_such_type!(fmi3GetFloat32, "Float32", state::GET, *mut fmi3Float32);
-            $crate::__fmi3_no_such_type!(fmi3GetInt8, "Int8", state::GET, *mut fmi3Int8);
-            $crate::__fmi3_no_such_type!(fmi3GetUInt8, "UInt8", state::GET, *mut fmi3UInt8);
-            $crate::__fmi3_no_such_type!(fmi3GetInt16, "Int16", state::GET, *mut fmi3Int16);
-            $crate::__fmi3_no_such_type!(fmi3GetUInt16, "UInt16", state::GET, *mut fmi3UInt16);
-            $crate::__fmi3_no_such_type!(fmi3GetUInt32, "UInt32", state::GET, *mut fmi3UInt32);
-            $crate::__fmi3_no_such_type!(fmi3GetInt64, "Int64", state::GET, *mut fmi3Int64);
-            $crate::__fmi3_no_such_type!(fmi3GetUInt64, "UInt64", state::GET, *mut fmi3UInt64);
-            $crate::__fmi3_no_such_type!(fmi3SetFloat32, "Float32", state::SET_FLOAT, *const fmi3Float32);
-            $crate::__fmi3_no_such_type!(fmi3SetInt8, "Int8", state::SET_OTHER, *const fmi3Int8);
-            $crate::__fmi3_no_such_type!(fmi3SetUInt8, "UInt8", state::SET_OTHER, *const fmi3UInt8);
-            $crate::__fmi3_no_such_type!(fmi3SetInt16, "Int16", state::SET_OTHER, *const fmi3Int16);
-            $crate::__fmi3_no_such_type!(fmi3SetUInt16, "UInt16", state::SET_OTHER, *const fmi3UInt16);
-            $crate::__fmi3_no_such_type!(fmi3SetUInt32, "UInt32", state::SET_OTHER, *const fmi3UInt32);
-            $crate::__fmi3_no_such_type!(fmi3SetInt64, "Int64", state::SET_OTHER, *const fmi3Int64);
-            $crate::__fmi3_no_such_type!(fmi3SetUInt64, "UInt64", state::SET_OTHER, *const fmi3UInt64);
-            /// fmi3GetBinary (no Binary variables).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetBinary(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _sizes: *mut usize,
-                _v: *mut fmi3Binary,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::no_such_type::<M>(c, "fmi3GetBinary", "Binary", state::GET, vr, n_vr, n_v) }
-            }
-            /// fmi3SetBinary (no Binary variables).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetBinary(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _sizes: *const usize,
-                _v: *const fmi3Binary,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::no_such_type::<M>(c, "fmi3SetBinary", "Binary", state::SET_OTHER, vr, n_vr, n_v) }
-            }
-            /// fmi3GetClock (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetClock(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _v: *mut fmi3Clock,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3GetClock", vr, n_vr) }
-            }
-            /// fmi3SetClock (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetClock(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _v: *const fmi3Clock,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3SetClock", vr, n_vr) }
-            }
-            /// fmi3GetIntervalDecimal (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalDecimal(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _v: *mut fmi3Float64,
-                _q: *mut fmi3IntervalQualifier,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3GetIntervalDecimal", vr, n_vr) }
-            }
-            /// fmi3GetIntervalFraction (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetIntervalFraction(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _counters: *mut fmi3UInt64,
-                _resolutions: *mut fmi3UInt64,
-                _q: *mut fmi3IntervalQualifier,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3GetIntervalFraction", vr, n_vr) }
-            }
-            /// fmi3GetShiftDecimal (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftDecimal(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _v: *mut fmi3Float64,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3GetShiftDecimal", vr, n_vr) }
-            }
-            /// fmi3GetShiftFraction (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetShiftFraction(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _counters: *mut fmi3UInt64,
-                _resolutions: *mut fmi3UInt64,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3GetShiftFraction", vr, n_vr) }
-            }
-            /// fmi3SetIntervalDecimal (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalDecimal(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _v: *const fmi3Float64,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3SetIntervalDecimal", vr, n_vr) }
-            }
-            /// fmi3SetIntervalFraction (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetIntervalFraction(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _counters: *const fmi3UInt64,
-                _resolutions: *const fmi3UInt64,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3SetIntervalFraction", vr, n_vr) }
-            }
-            /// fmi3SetShiftDecimal (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftDecimal(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _v: *const fmi3Float64,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3SetShiftDecimal", vr, n_vr) }
-            }
-            /// fmi3SetShiftFraction (no clocks).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetShiftFraction(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                _counters: *const fmi3UInt64,
-                _resolutions: *const fmi3UInt64,
-            ) -> fmi3Status {
-                unsafe { api::no_clocks::<M>(c, "fmi3SetShiftFraction", vr, n_vr) }
-            }
-            /// fmi3GetNumberOfVariableDependencies (not provided).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
-                c: fmi3Instance,
-                vr: fmi3ValueReference,
-                n: *mut usize,
-            ) -> fmi3Status {
-                unsafe { api::get_number_of_variable_dependencies::<M>(c, vr, n) }
-            }
-            /// fmi3GetVariableDependencies (not provided).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetVariableDependencies(
-                c: fmi3Instance,
-                _dependent: fmi3ValueReference,
-                _element_indices_of_dependent: *mut usize,
-                _independents: *mut fmi3ValueReference,
-                _element_indices_of_independents: *mut usize,
-                _kinds: *mut fmi3DependencyKind,
-                _n: usize,
-            ) -> fmi3Status {
-                unsafe {
-                    api::not_declared::<M>(
-                        c,
-                        "fmi3GetVariableDependencies",
-                        "variable dependencies are given by modelDescription.xml's ModelStructure only",
-                    )
-                }
-            }
-            /// fmi3GetFMUState.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetFMUState(c: fmi3Instance, s: *mut fmi3FMUState) -> fmi3Status {
-                unsafe { api::get_fmu_state::<M>(c, s) }
-            }
-            /// fmi3SetFMUState.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetFMUState(c: fmi3Instance, s: fmi3FMUState) -> fmi3Status {
-                unsafe { api::set_fmu_state::<M>(c, s) }
-            }
-            /// fmi3FreeFMUState.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3FreeFMUState(c: fmi3Instance, s: *mut fmi3FMUState) -> fmi3Status {
-                unsafe { api::free_fmu_state::<M>(c, s) }
-            }
-            /// fmi3SerializedFMUStateSize.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
-                c: fmi3Instance,
-                s: fmi3FMUState,
-                size: *mut usize,
-            ) -> fmi3Status {
-                unsafe { api::serialized_fmu_state_size::<M>(c, s, size) }
-            }
-            /// fmi3SerializeFMUState.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SerializeFMUState(
-                c: fmi3Instance,
-                s: fmi3FMUState,
-                bytes: *mut fmi3Byte,
-                n: usize,
-            ) -> fmi3Status {
-                unsafe { api::serialize_fmu_state::<M>(c, s, bytes, n) }
-            }
-            /// fmi3DeserializeFMUState.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3DeserializeFMUState(
-                c: fmi3Instance,
-                bytes: *const fmi3Byte,
-                n: usize,
-                s: *mut fmi3FMUState,
-            ) -> fmi3Status {
-                unsafe { api::deserialize_fmu_state::<M>(c, bytes, n, s) }
-            }
-            /// fmi3GetDirectionalDerivative.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
-                c: fmi3Instance,
-                unknowns: *const fmi3ValueReference,
-                n_unknowns: usize,
-                knowns: *const fmi3ValueReference,
-                n_knowns: usize,
-                seed: *const fmi3Float64,
-                n_seed: usize,
-                sensitivity: *mut fmi3Float64,
-                n_sensitivity: usize,
-            ) -> fmi3Status {
-                unsafe {
-                    api::get_directional_derivative::<M>(
-                        c,
-                        unknowns,
-                        n_unknowns,
-                        knowns,
-                        n_knowns,
-                        seed,
-                        n_seed,
-                        sensitivity,
-                        n_sensitivity,
-                    )
-                }
-            }
-            /// fmi3GetAdjointDerivative.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetAdjointDerivative(
-                c: fmi3Instance,
-                unknowns: *const fmi3ValueReference,
-                n_unknowns: usize,
-                knowns: *const fmi3ValueReference,
-                n_knowns: usize,
-                seed: *const fmi3Float64,
-                n_seed: usize,
-                sensitivity: *mut fmi3Float64,
-                n_sensitivity: usize,
-            ) -> fmi3Status {
-                unsafe {
-                    api::get_adjoint_derivative::<M>(
-                        c,
-                        unknowns,
-                        n_unknowns,
-                        knowns,
-                        n_knowns,
-                        seed,
-                        n_seed,
-                        sensitivity,
-                        n_sensitivity,
-                    )
-                }
-            }
-            /// fmi3EnterConfigurationMode (no structural parameters).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: fmi3Instance) -> fmi3Status {
-                unsafe {
-                    api::not_declared::<M>(c, "fmi3EnterConfigurationMode", "this FMU has no structural parameters")
-                }
-            }
-            /// fmi3ExitConfigurationMode (never in Configuration Mode).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: fmi3Instance) -> fmi3Status {
-                unsafe {
-                    api::not_declared::<M>(c, "fmi3ExitConfigurationMode", "this FMU has no structural parameters")
-                }
-            }
-            /// fmi3EvaluateDiscreteStates (providesEvaluateDiscreteStates is false).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: fmi3Instance) -> fmi3Status {
-                unsafe {
-                    api::not_declared::<M>(
-                        c,
-                        "fmi3EvaluateDiscreteStates",
-                        "not provided (providesEvaluateDiscreteStates is false)",
-                    )
-                }
-            }
-            /// fmi3UpdateDiscreteStates.
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
-                c: fmi3Instance,
-                need_update: *mut fmi3Boolean,
-                terminate: *mut fmi3Boolean,
-                nominals_changed: *mut fmi3Boolean,
-                values_changed: *mut fmi3Boolean,
-                next_defined: *mut fmi3Boolean,
-                next_time: *mut fmi3Float64,
-            ) -> fmi3Status {
-                unsafe {
-                    api::update_discrete_states::<M>(
-                        c,
-                        need_update,
-                        terminate,
-                        nominals_changed,
-                        values_changed,
-                        next_defined,
-                        next_time,
-                    )
-                }
-            }
-            /// fmi3EnterContinuousTimeMode (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: fmi3Instance) -> fmi3Status {
-                unsafe { api::enter_continuous_time_mode::<M>(c) }
-            }
-            /// fmi3CompletedIntegratorStep (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
-                c: fmi3Instance,
-                no_prior: fmi3Boolean,
-                enter_event_mode: *mut fmi3Boolean,
-                terminate: *mut fmi3Boolean,
-            ) -> fmi3Status {
-                unsafe { api::completed_integrator_step::<M>(c, no_prior, enter_event_mode, terminate) }
-            }
-            /// fmi3SetTime (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetTime(c: fmi3Instance, t: fmi3Float64) -> fmi3Status {
-                unsafe { api::set_time::<M>(c, t) }
-            }
-            /// fmi3SetContinuousStates (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3SetContinuousStates(
-                c: fmi3Instance,
-                x: *const fmi3Float64,
-                n: usize,
-            ) -> fmi3Status {
-                unsafe { api::set_continuous_states::<M>(c, x, n) }
-            }
-            /// fmi3GetContinuousStateDerivatives (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
-                c: fmi3Instance,
-                dx: *mut fmi3Float64,
-                n: usize,
-            ) -> fmi3Status {
-                unsafe { api::get_continuous_state_derivatives::<M>(c, dx, n) }
-            }
-            /// fmi3GetEventIndicators (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetEventIndicators(
-                c: fmi3Instance,
-                z: *mut fmi3Float64,
-                n: usize,
-            ) -> fmi3Status {
-                unsafe { api::get_event_indicators::<M>(c, z, n) }
-            }
-            /// fmi3GetContinuousStates (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetContinuousStates(
-                c: fmi3Instance,
-                x: *mut fmi3Float64,
-                n: usize,
-            ) -> fmi3Status {
-                unsafe { api::get_continuous_states::<M>(c, x, n) }
-            }
-            /// fmi3GetNominalsOfContinuousStates (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
-                c: fmi3Instance,
-                x: *mut fmi3Float64,
-                n: usize,
-            ) -> fmi3Status {
-                unsafe { api::get_nominals_of_continuous_states::<M>(c, x, n) }
-            }
-            /// fmi3GetNumberOfEventIndicators (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: fmi3Instance, n: *mut usize) -> fmi3Status {
-                unsafe { api::get_number_of_event_indicators::<M>(c, n) }
-            }
-            /// fmi3GetNumberOfContinuousStates (ME).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: fmi3Instance, n: *mut usize) -> fmi3Status {
-                unsafe { api::get_number_of_continuous_states::<M>(c, n) }
-            }
-            /// fmi3EnterStepMode (CS).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3EnterStepMode(c: fmi3Instance) -> fmi3Status {
-                unsafe { api::enter_step_mode::<M>(c) }
-            }
-            /// fmi3GetOutputDerivatives (CS).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3GetOutputDerivatives(
-                c: fmi3Instance,
-                vr: *const fmi3ValueReference,
-                n_vr: usize,
-                orders: *const fmi3Int32,
-                v: *mut fmi3Float64,
-                n_v: usize,
-            ) -> fmi3Status {
-                unsafe { api::get_output_derivatives::<M>(c, vr, n_vr, orders, v, n_v) }
-            }
-            /// fmi3DoStep (CS).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3DoStep(
-                c: fmi3Instance,
-                t: fmi3Float64,
-                h: fmi3Float64,
-                no_prior: fmi3Boolean,
-                event_handling_needed: *mut fmi3Boolean,
-                terminate: *mut fmi3Boolean,
-                early_return: *mut fmi3Boolean,
-                last_successful_time: *mut fmi3Float64,
-            ) -> fmi3Status {
-                unsafe {
-                    api::do_step::<M>(
-                        c,
-                        t,
-                        h,
-                        no_prior,
-                        event_handling_needed,
-                        terminate,
-                        early_return,
-                        last_successful_time,
-                    )
-                }
-            }
-            /// fmi3ActivateModelPartition (no Scheduled Execution).
-            #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi3ActivateModelPartition(
-                c: fmi3Instance,
-                _clock: fmi3ValueReference,
-                _t: fmi3Float64,
-            ) -> fmi3Status {
-                unsafe {
-                    api::not_declared::<M>(
-                        c,
-                        "fmi3ActivateModelPartition",
-                        "this FMU does not declare Scheduled Execution",
-                    )
-                }
-            }
-        }
-    };
-}
-
-/// One Get or Set export of a type the FMU has no variable of (used by
-/// [`export_fmi3!`]).
-#[doc(hidden)]
-#[macro_export]
-macro_rules! __fmi3_no_such_type {
-    ($name:ident, $ty:literal, $allowed:expr, $values:ty) => {
-        #[doc = concat!(stringify!($name), " (no ", $ty, " variables).")]
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $name(
-            c: fmi3Instance,
-            vr: *const fmi3ValueReference,
-            n_vr: usize,
-            _v: $values,
-            n_v: usize,
-        ) -> fmi3Status {
-            unsafe { api::no_such_type::<M>(c, stringify!($name), $ty, $allowed, vr, n_vr, n_v) }
+        $crate::fmi_core::export_table! { $crate, $crate::Fmi3, $model, fmi3_exports;
+            [fmi3GetVersion = c"3.0"]
+            fmi3SetDebugLogging(c: fmi3Instance, on: fmi3Boolean, n: usize, cats: *const fmi3String) -> fmi3Status = set_debug_logging(ANY_BUT_FATAL, c, on != 0, n, cats);
+            fmi3InstantiateModelExchange(name: fmi3String, token: fmi3String, resources: fmi3String, _visible: fmi3Boolean, logging_on: fmi3Boolean, env: fmi3InstanceEnvironment, log: fmi3LogMessageCallback) -> fmi3Instance = instantiate_model_exchange((name, token, resources, logging_on, env, log));
+            fmi3InstantiateCoSimulation(name: fmi3String, token: fmi3String, resources: fmi3String, _visible: fmi3Boolean, logging_on: fmi3Boolean, event_mode_used: fmi3Boolean, early_return_allowed: fmi3Boolean, _required: *const fmi3ValueReference, n_required: usize, env: fmi3InstanceEnvironment, log: fmi3LogMessageCallback, intermediate: fmi3IntermediateUpdateCallback) -> fmi3Instance = instantiate_co_simulation((name, token, resources, logging_on, env, log), (event_mode_used, early_return_allowed), n_required, intermediate);
+            fmi3InstantiateScheduledExecution(name: fmi3String, token: fmi3String, resources: fmi3String, _visible: fmi3Boolean, logging_on: fmi3Boolean, env: fmi3InstanceEnvironment, log: fmi3LogMessageCallback, _clock_update: fmi3ClockUpdateCallback, _lock: fmi3PreemptionCallback, _unlock: fmi3PreemptionCallback) -> fmi3Instance = instantiate_scheduled_execution((name, token, resources, logging_on, env, log));
+            fmi3FreeInstance(c: fmi3Instance) = free_instance(c);
+            fmi3EnterInitializationMode(c: fmi3Instance, _tol_defined: fmi3Boolean, _tol: fmi3Float64, start: fmi3Float64, stop_defined: fmi3Boolean, stop: fmi3Float64) -> fmi3Status = enter_initialization_mode(INSTANTIATED, c, Some((start, (stop_defined != 0).then_some(stop))));
+            fmi3ExitInitializationMode(c: fmi3Instance) -> fmi3Status = call(INITIALIZATION, c, |i| i.exit_initialization::<$crate::Fmi3>());
+            fmi3EnterEventMode(c: fmi3Instance) -> fmi3Status = enter(ENTER_EVENT_MODE, c, State::EventMode);
+            fmi3Terminate(c: fmi3Instance) -> fmi3Status = enter(TERMINATE, c, State::Terminated);
+            fmi3Reset(c: fmi3Instance) -> fmi3Status = call(ANY_BUT_FATAL, c, |i| { i.reset(); Ok(()) });
+            fmi3GetFloat64(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, v: *mut fmi3Float64, n_v: usize) -> fmi3Status = get_real(GET, c, (vr, n_vr, v, n_v));
+            fmi3SetFloat64(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, v: *const fmi3Float64, n_v: usize) -> fmi3Status = set_real(SET_FLOAT, c, (vr, n_vr, v, n_v));
+            fmi3GetInt32(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, v: *mut fmi3Int32, n_v: usize) -> fmi3Status = get_integer(GET, c, (vr, n_vr, v, n_v));
+            fmi3SetInt32(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, v: *const fmi3Int32, n_v: usize) -> fmi3Status = set_integer(SET_OTHER, c, (vr, n_vr, v, n_v));
+            fmi3GetBoolean(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, v: *mut fmi3Boolean, n_v: usize) -> fmi3Status = get_boolean(GET, c, (vr, n_vr, v, n_v));
+            fmi3SetBoolean(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, v: *const fmi3Boolean, n_v: usize) -> fmi3Status = set_boolean(SET_OTHER, c, (vr, n_vr, v, n_v));
+            fmi3GetString(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, v: *mut fmi3String, n_v: usize) -> fmi3Status = get_string(GET, c, (vr, n_vr, v, n_v));
+            fmi3SetString(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, v: *const fmi3String, n_v: usize) -> fmi3Status = set_string(SET_OTHER, c, (vr, n_vr, v, n_v));
+            fmi3GetFloat32(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3Float32, n_v: usize) -> fmi3Status = no_such_type(GET, c, "Float32", (vr, n_vr, n_v));
+            fmi3GetInt8(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3Int8, n_v: usize) -> fmi3Status = no_such_type(GET, c, "Int8", (vr, n_vr, n_v));
+            fmi3GetUInt8(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3UInt8, n_v: usize) -> fmi3Status = no_such_type(GET, c, "UInt8", (vr, n_vr, n_v));
+            fmi3GetInt16(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3Int16, n_v: usize) -> fmi3Status = no_such_type(GET, c, "Int16", (vr, n_vr, n_v));
+            fmi3GetUInt16(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3UInt16, n_v: usize) -> fmi3Status = no_such_type(GET, c, "UInt16", (vr, n_vr, n_v));
+            fmi3GetUInt32(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3UInt32, n_v: usize) -> fmi3Status = no_such_type(GET, c, "UInt32", (vr, n_vr, n_v));
+            fmi3GetInt64(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3Int64, n_v: usize) -> fmi3Status = no_such_type(GET, c, "Int64", (vr, n_vr, n_v));
+            fmi3GetUInt64(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3UInt64, n_v: usize) -> fmi3Status = no_such_type(GET, c, "UInt64", (vr, n_vr, n_v));
+            fmi3SetFloat32(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3Float32, n_v: usize) -> fmi3Status = no_such_type(SET_FLOAT, c, "Float32", (vr, n_vr, n_v));
+            fmi3SetInt8(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3Int8, n_v: usize) -> fmi3Status = no_such_type(SET_OTHER, c, "Int8", (vr, n_vr, n_v));
+            fmi3SetUInt8(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3UInt8, n_v: usize) -> fmi3Status = no_such_type(SET_OTHER, c, "UInt8", (vr, n_vr, n_v));
+            fmi3SetInt16(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3Int16, n_v: usize) -> fmi3Status = no_such_type(SET_OTHER, c, "Int16", (vr, n_vr, n_v));
+            fmi3SetUInt16(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3UInt16, n_v: usize) -> fmi3Status = no_such_type(SET_OTHER, c, "UInt16", (vr, n_vr, n_v));
+            fmi3SetUInt32(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3UInt32, n_v: usize) -> fmi3Status = no_such_type(SET_OTHER, c, "UInt32", (vr, n_vr, n_v));
+            fmi3SetInt64(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3Int64, n_v: usize) -> fmi3Status = no_such_type(SET_OTHER, c, "Int64", (vr, n_vr, n_v));
+            fmi3SetUInt64(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3UInt64, n_v: usize) -> fmi3Status = no_such_type(SET_OTHER, c, "UInt64", (vr, n_vr, n_v));
+            fmi3GetBinary(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _sizes: *mut usize, _v: *mut fmi3Binary, n_v: usize) -> fmi3Status = no_such_type(GET, c, "Binary", (vr, n_vr, n_v));
+            fmi3SetBinary(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _sizes: *const usize, _v: *const fmi3Binary, n_v: usize) -> fmi3Status = no_such_type(SET_OTHER, c, "Binary", (vr, n_vr, n_v));
+            fmi3GetClock(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3Clock) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3SetClock(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3Clock) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3GetIntervalDecimal(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3Float64, _q: *mut fmi3IntervalQualifier) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3GetIntervalFraction(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _counters: *mut fmi3UInt64, _resolutions: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3GetShiftDecimal(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *mut fmi3Float64) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3GetShiftFraction(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _counters: *mut fmi3UInt64, _resolutions: *mut fmi3UInt64) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3SetIntervalDecimal(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3Float64) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3SetIntervalFraction(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _counters: *const fmi3UInt64, _resolutions: *const fmi3UInt64) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3SetShiftDecimal(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _v: *const fmi3Float64) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3SetShiftFraction(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, _counters: *const fmi3UInt64, _resolutions: *const fmi3UInt64) -> fmi3Status = no_clocks(ANY_BUT_FATAL, c, vr, n_vr);
+            fmi3GetNumberOfVariableDependencies(c: fmi3Instance, _vr: fmi3ValueReference, _n: *mut usize) -> fmi3Status = not_declared(ANY_BUT_FATAL, c, $crate::api::DEPENDENCIES);
+            fmi3GetVariableDependencies(c: fmi3Instance, _dependent: fmi3ValueReference, _element_indices_of_dependent: *mut usize, _independents: *mut fmi3ValueReference, _element_indices_of_independents: *mut usize, _kinds: *mut fmi3DependencyKind, _n: usize) -> fmi3Status = not_declared(ANY_BUT_FATAL, c, $crate::api::DEPENDENCIES);
+            fmi3GetFMUState(c: fmi3Instance, s: *mut fmi3FMUState) -> fmi3Status = get_fmu_state(ANY_BUT_FATAL, c, s);
+            fmi3SetFMUState(c: fmi3Instance, s: fmi3FMUState) -> fmi3Status = set_fmu_state(ANY_BUT_FATAL, c, s);
+            fmi3FreeFMUState(c: fmi3Instance, s: *mut fmi3FMUState) -> fmi3Status = free_fmu_state(ANY_BUT_FATAL, c, s);
+            fmi3SerializedFMUStateSize(c: fmi3Instance, s: fmi3FMUState, size: *mut usize) -> fmi3Status = serialized_fmu_state_size(ANY_BUT_FATAL, c, s, size);
+            fmi3SerializeFMUState(c: fmi3Instance, s: fmi3FMUState, bytes: *mut fmi3Byte, n: usize) -> fmi3Status = serialize_fmu_state(ANY_BUT_FATAL, c, s, bytes, n);
+            fmi3DeserializeFMUState(c: fmi3Instance, bytes: *const fmi3Byte, n: usize, s: *mut fmi3FMUState) -> fmi3Status = deserialize_fmu_state(ANY_BUT_FATAL, c, bytes, n, s);
+            fmi3GetDirectionalDerivative(c: fmi3Instance, unknowns: *const fmi3ValueReference, n_unknowns: usize, knowns: *const fmi3ValueReference, n_knowns: usize, seed: *const fmi3Float64, n_seed: usize, sensitivity: *mut fmi3Float64, n_sensitivity: usize) -> fmi3Status = derivative(DERIVATIVES, c, false, (unknowns, n_unknowns, knowns, n_knowns), (seed, n_seed, sensitivity, n_sensitivity), $crate::api::DERIVATIVE_ARRAYS);
+            fmi3GetAdjointDerivative(c: fmi3Instance, unknowns: *const fmi3ValueReference, n_unknowns: usize, knowns: *const fmi3ValueReference, n_knowns: usize, seed: *const fmi3Float64, n_seed: usize, sensitivity: *mut fmi3Float64, n_sensitivity: usize) -> fmi3Status = derivative(DERIVATIVES, c, true, (unknowns, n_unknowns, knowns, n_knowns), (seed, n_seed, sensitivity, n_sensitivity), $crate::api::DERIVATIVE_ARRAYS);
+            fmi3EnterConfigurationMode(c: fmi3Instance) -> fmi3Status = not_declared(ANY_BUT_FATAL, c, $crate::api::STRUCTURAL);
+            fmi3ExitConfigurationMode(c: fmi3Instance) -> fmi3Status = not_declared(ANY_BUT_FATAL, c, $crate::api::STRUCTURAL);
+            fmi3EvaluateDiscreteStates(c: fmi3Instance) -> fmi3Status = not_declared(ANY_BUT_FATAL, c, "not provided (providesEvaluateDiscreteStates is false)");
+            fmi3UpdateDiscreteStates(c: fmi3Instance, need_update: *mut fmi3Boolean, terminate: *mut fmi3Boolean, nominals_changed: *mut fmi3Boolean, values_changed: *mut fmi3Boolean, next_defined: *mut fmi3Boolean, next_time: *mut fmi3Float64) -> fmi3Status = update_discrete_states(UPDATE_DISCRETE_STATES, c, [need_update, terminate, nominals_changed, values_changed, next_defined], next_time);
+            fmi3EnterContinuousTimeMode(c: fmi3Instance) -> fmi3Status = enter(ENTER_CONTINUOUS_TIME_MODE, c, State::ContinuousTimeMode);
+            fmi3CompletedIntegratorStep(c: fmi3Instance, _no_prior: fmi3Boolean, enter_event_mode: *mut fmi3Boolean, terminate: *mut fmi3Boolean) -> fmi3Status = completed_integrator_step(COMPLETED_INTEGRATOR_STEP, c, enter_event_mode, terminate);
+            fmi3SetTime(c: fmi3Instance, t: fmi3Float64) -> fmi3Status = call(SET_TIME, c, |i| i.set_time(t));
+            fmi3SetContinuousStates(c: fmi3Instance, x: *const fmi3Float64, n: usize) -> fmi3Status = set_continuous_states(SET_CONTINUOUS_STATES, c, x, n, ("continuousStates[]", "nContinuousStates"));
+            fmi3GetNumberOfContinuousStates(c: fmi3Instance, n: *mut usize) -> fmi3Status = get_number(GET_NUMBER_OF, c, n, (<$model as $crate::fmi_core::Model>::NUMBER_OF_STATES, "nContinuousStates*"));
+            fmi3GetContinuousStates(c: fmi3Instance, x: *mut fmi3Float64, n: usize) -> fmi3Status = get_vector(GET_CONTINUOUS, c, (States, "continuousStates[]", "nContinuousStates"), x, n);
+            fmi3GetNominalsOfContinuousStates(c: fmi3Instance, x: *mut fmi3Float64, n: usize) -> fmi3Status = get_vector(GET_CONTINUOUS, c, (Nominals, "nominals[]", "nContinuousStates"), x, n);
+            fmi3GetContinuousStateDerivatives(c: fmi3Instance, dx: *mut fmi3Float64, n: usize) -> fmi3Status = get_vector(GET_CONTINUOUS, c, (Derivatives, "derivatives[]", "nContinuousStates"), dx, n);
+            fmi3GetNumberOfEventIndicators(c: fmi3Instance, n: *mut usize) -> fmi3Status = get_number(GET_NUMBER_OF, c, n, (<$model as $crate::fmi_core::Model>::NUMBER_OF_EVENT_INDICATORS, "nEventIndicators*"));
+            fmi3GetEventIndicators(c: fmi3Instance, z: *mut fmi3Float64, n: usize) -> fmi3Status = get_vector(GET_CONTINUOUS, c, (EventIndicators, "eventIndicators[]", "nEventIndicators"), z, n);
+            fmi3EnterStepMode(c: fmi3Instance) -> fmi3Status = enter(ENTER_STEP_MODE, c, State::StepMode);
+            fmi3GetOutputDerivatives(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, orders: *const fmi3Int32, v: *mut fmi3Float64, n_v: usize) -> fmi3Status = get_output_derivatives(GET_OUTPUT_DERIVATIVES, c, (vr, n_vr, orders), v, n_v);
+            fmi3DoStep(c: fmi3Instance, t: fmi3Float64, h: fmi3Float64, _no_prior: fmi3Boolean, event_handling_needed: *mut fmi3Boolean, terminate: *mut fmi3Boolean, early_return: *mut fmi3Boolean, last_successful_time: *mut fmi3Float64) -> fmi3Status = do_step(DO_STEP, c, (t, h), [event_handling_needed, terminate, early_return], last_successful_time);
+            fmi3ActivateModelPartition(c: fmi3Instance, _clock: fmi3ValueReference, _t: fmi3Float64) -> fmi3Status = not_declared(ANY_BUT_FATAL, c, "this FMU does not declare Scheduled Execution");
         }
     };
 }

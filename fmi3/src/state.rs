@@ -1,5 +1,6 @@
 //! The FMI 3.0 state machine (standard sections 2.3, 3.2 and 4.2): which
-//! function may be called in which state, for which interface type.
+//! function may be called in which state, for which interface type, as
+//! masks over the core's states.
 //!
 //! A call that returns fmi3Error moves the instance to Terminated (section
 //! 2.3.1: "the FMU enters state Terminated"); fmi3Fatal to Fatal, where only
@@ -7,105 +8,16 @@
 //! entered (no structural parameters), nor Clock Activation Mode (no
 //! Scheduled Execution).
 
-use serde::{Deserialize, Serialize};
-use std::fmt;
-
-/// The interface type an instance was created for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Kind {
-    /// fmi3InstantiateModelExchange: the importer integrates the states.
-    ModelExchange,
-    /// fmi3InstantiateCoSimulation: the FMU steps itself.
-    CoSimulation,
-}
-
-impl fmt::Display for Kind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Kind::ModelExchange => "Model Exchange",
-            Kind::CoSimulation => "Co-Simulation",
-        })
-    }
-}
-
-/// The instance's state.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum State {
-    /// After instantiation or fmi3Reset.
-    Instantiated,
-    /// Between fmi3EnterInitializationMode and fmi3ExitInitializationMode.
-    InitializationMode,
-    /// Event Mode (ME; CS with eventModeUsed).
-    EventMode,
-    /// ME: Continuous-Time Mode.
-    ContinuousTimeMode,
-    /// CS: Step Mode.
-    StepMode,
-    /// CS: inside the importer's intermediate-update callback.
-    IntermediateUpdateMode,
-    /// After fmi3Terminate or a call that returned fmi3Error.
-    Terminated,
-    /// A call returned fmi3Fatal.
-    Fatal,
-}
-
-impl State {
-    const fn bit(self) -> u16 {
-        1 << self as u16
-    }
-
-    /// Whether an instance of this kind can be in this state outside a call
-    /// (Fatal and Intermediate Update Mode are never restorable).
-    pub fn restorable_for(self, kind: Kind) -> bool {
-        match self {
-            State::ContinuousTimeMode => kind == Kind::ModelExchange,
-            State::StepMode => kind == Kind::CoSimulation,
-            State::IntermediateUpdateMode | State::Fatal => false,
-            _ => true,
-        }
-    }
-}
-
-impl fmt::Display for State {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        fmt::Debug::fmt(self, f)
-    }
-}
-
-/// The states in which a function is allowed, and for which interface type.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Allowed {
-    bits: u16,
-    only: Option<Kind>,
-}
-
-impl Allowed {
-    const fn of(states: &[State]) -> Self {
-        let mut bits = 0;
-        let mut i = 0;
-        while i < states.len() {
-            bits |= states[i].bit();
-            i += 1;
-        }
-        Self { bits, only: None }
-    }
-
-    const fn only(self, kind: Kind) -> Self {
-        Self { bits: self.bits, only: Some(kind) }
-    }
-
-    /// Whether a call is allowed in `s`.
-    pub const fn contains(self, s: State) -> bool {
-        self.bits & s.bit() != 0
-    }
-
-    /// The interface type the function is for, if restricted.
-    pub const fn kind(self) -> Option<Kind> {
-        self.only
-    }
-}
+use fmi_core::{Allowed, Kind, State};
 
 use State::*;
+
+/// The states an FMU state restores in, into a Model Exchange and into a
+/// Co-Simulation instance (never Fatal, nor Intermediate Update Mode).
+pub const RESTORABLE: (Allowed, Allowed) = (
+    Allowed::of(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated]),
+    Allowed::of(&[Instantiated, InitializationMode, EventMode, StepMode, Terminated]),
+);
 
 /// fmi3SetDebugLogging, fmi3Reset, the FMU-state functions, the variable
 /// dependency and clock functions (which refuse in their body).
@@ -159,26 +71,3 @@ pub const ENTER_STEP_MODE: Allowed = Allowed::of(&[EventMode]).only(Kind::CoSimu
 pub const GET_OUTPUT_DERIVATIVES: Allowed = Allowed::of(&[StepMode, Terminated]).only(Kind::CoSimulation);
 /// CS: fmi3DoStep.
 pub const DO_STEP: Allowed = Allowed::of(&[StepMode]).only(Kind::CoSimulation);
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn masks_follow_the_spec_tables() {
-        assert!(DO_STEP.contains(StepMode) && !DO_STEP.contains(EventMode) && !DO_STEP.contains(Terminated));
-        assert_eq!(DO_STEP.kind(), Some(Kind::CoSimulation));
-        assert!(GET.contains(Instantiated) && GET.contains(Terminated) && !GET.contains(IntermediateUpdateMode));
-        assert!(SET_FLOAT.contains(ContinuousTimeMode) && !SET_OTHER.contains(ContinuousTimeMode));
-        assert!(!SET_FLOAT.contains(Terminated) && !SET_FLOAT.contains(IntermediateUpdateMode));
-        assert!(
-            TERMINATE.contains(StepMode) && !TERMINATE.contains(InitializationMode) && !TERMINATE.contains(Terminated)
-        );
-        assert!(ENTER_EVENT_MODE.contains(StepMode) && !ENTER_EVENT_MODE.contains(EventMode));
-        assert!(ENTER_STEP_MODE.contains(EventMode) && !ENTER_STEP_MODE.contains(StepMode));
-        assert!(!ANY_BUT_FATAL.contains(Fatal) && !ANY_BUT_FATAL.contains(IntermediateUpdateMode));
-        assert!(GET_CONTINUOUS.contains(Terminated) && !GET_CONTINUOUS.contains(Instantiated));
-        assert!(!NEVER.contains(Instantiated) && !NEVER.contains(StepMode));
-        assert!(!StepMode.restorable_for(Kind::ModelExchange) && !Fatal.restorable_for(Kind::CoSimulation));
-    }
-}

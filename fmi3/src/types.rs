@@ -1,16 +1,9 @@
-//! The C types of the FMI 3.0 API (fmi3PlatformTypes.h, fmi3FunctionTypes.h).
+//! The C types of the FMI 3.0 API, in the order of fmi3PlatformTypes.h and
+//! fmi3FunctionTypes.h.
 #![allow(non_camel_case_types, non_snake_case)]
 
 use std::ffi::{c_char, c_void};
 
-/// fmi3Instance: the instance pointer handed to the importer.
-pub type fmi3Instance = *mut c_void;
-/// fmi3InstanceEnvironment: the importer's pointer passed back to callbacks.
-pub type fmi3InstanceEnvironment = *mut c_void;
-/// fmi3FMUState: an opaque saved state.
-pub type fmi3FMUState = *mut c_void;
-/// fmi3ValueReference.
-pub type fmi3ValueReference = u32;
 /// fmi3Float32.
 pub type fmi3Float32 = f32;
 /// fmi3Float64.
@@ -34,6 +27,16 @@ pub type fmi3UInt64 = u64;
 /// fmi3Boolean: C `bool`, taken as a byte so that any value the importer
 /// passes is defined (non-zero is true).
 pub type fmi3Boolean = u8;
+/// fmi3True.
+pub const FMI3_TRUE: fmi3Boolean = 1;
+/// fmi3False.
+pub const FMI3_FALSE: fmi3Boolean = 0;
+
+/// The fmi3Boolean for a Rust bool.
+pub const fn boolean(b: bool) -> fmi3Boolean {
+    if b { FMI3_TRUE } else { FMI3_FALSE }
+}
+
 /// fmi3Char.
 pub type fmi3Char = c_char;
 /// fmi3String.
@@ -45,30 +48,18 @@ pub type fmi3Binary = *const fmi3Byte;
 /// fmi3Clock (as a byte, like fmi3Boolean).
 pub type fmi3Clock = u8;
 
-/// fmi3True.
-pub const FMI3_TRUE: fmi3Boolean = 1;
-/// fmi3False.
-pub const FMI3_FALSE: fmi3Boolean = 0;
+/// fmi3Instance: the instance pointer handed to the importer.
+pub type fmi3Instance = *mut c_void;
+/// fmi3InstanceEnvironment: the importer's pointer passed back to callbacks.
+pub type fmi3InstanceEnvironment = *mut c_void;
+/// fmi3FMUState: an opaque saved state.
+pub type fmi3FMUState = *mut c_void;
+/// fmi3ValueReference.
+pub type fmi3ValueReference = u32;
 
-/// The fmi3Boolean for a Rust bool.
-pub const fn boolean(b: bool) -> fmi3Boolean {
-    if b { FMI3_TRUE } else { FMI3_FALSE }
-}
-
-/// fmi3Status.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum fmi3Status {
-    /// All well.
-    fmi3OK = 0,
-    /// Things are not quite right, but the computation can continue.
-    fmi3Warning = 1,
-    /// The call was refused; the importer may try something else.
-    fmi3Discard = 2,
-    /// The instance cannot continue.
-    fmi3Error = 3,
-    /// All instances are unusable.
-    fmi3Fatal = 4,
+fmi_core::c_status! {
+    /// fmi3Status.
+    fmi3Status { fmi3OK, fmi3Warning, fmi3Discard, fmi3Error, fmi3Fatal }
 }
 
 /// fmi3DependencyKind.

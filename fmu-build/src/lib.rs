@@ -13,9 +13,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::{env, fs, path::Path, process};
 
-/// The path under which the generated code finds the `fmi2` crate's
-/// `Causality` and `Variability`.
-const FMI_PATH: &str = "fmi2";
+/// The path under which the generated code finds the model trait crate's
+/// `Causality` and `Variability` (the `fmu` crate every binding imports).
+const FMI_PATH: &str = "fmu";
 
 #[derive(Deserialize)]
 struct Fmi {
@@ -725,7 +725,7 @@ fn generate(text: &str) -> Result<String, String> {
             return Err(refused(format!("log category '{c}' is declared twice")));
         }
     }
-    // The FMI layers log each status under these names (fmi2/src/logger.rs, fmi3/src/logger.rs).
+    // The FMI core logs each status under these names (fmi-core/src/logger.rs).
     for required in ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal"] {
         if !seen.contains(required) {
             return Err(refused(format!("LogCategories must declare '{required}' (the FMI layer logs under it)")));

@@ -170,16 +170,14 @@ const NATIVE_ONLY_TESTS: &[(&str, &str)] = &[
 ];
 
 /// Unit tests of the workspace's libraries (the package, its lib target's
-/// name; fmu-model has none), run there too: the physics with the contact modes, the corner, the
-/// road and the discretization, Skyhook, Body, both FMI layers, the instance
-/// registry (its two-thread tests, on each platform).
+/// name; the model trait and the FMI layers have none), run there too: the physics with the contact
+/// modes, the corner, the road and the discretization, Skyhook, Body, the FMI core with the
+/// instance registry (its two-thread tests, on each platform).
 const EMULATED_UNIT_TESTS: &[(&str, &str)] = &[
     ("quartercar", "quartercar"),
     ("skyhook", "skyhook"),
     ("body", "body"),
-    ("fmi2", "fmi2"),
-    ("fmi3", "fmi3"),
-    ("fmi-registry", "fmi_registry"),
+    ("fmi-core", "fmi_core"),
 ];
 
 /// Random call sequences per FMU in the emulated conformance suite

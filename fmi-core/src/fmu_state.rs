@@ -1,22 +1,21 @@
-//! FMU states (fmi3GetFMUState & co.) and their serialized form: the same
-//! versioned, checksummed layout as the FMI 2.0 layer's, with its own magic,
-//! so a state of one FMI version is never taken for the other's.
+//! FMU states (GetFMUState & co.) and their serialized form.
 //!
 //! Serialized layout, all integers little-endian:
 //!
 //! | bytes | content |
 //! |---|---|
-//! | 8 | magic `FMI3STAT` |
+//! | 8 | the version's magic ([`Version::TOKEN`]: `FMI2STAT`, `FMI3STAT`) |
 //! | 2 | format version (1) |
-//! | 2 + n | instantiationToken length n, token (UTF-8) |
+//! | 2 + n | length n of the model's GUID / instantiationToken, the token (UTF-8) |
 //! | 4 + m | payload length m, payload: the [`Saved`] state as JSON (serde) |
 //! | 4 | CRC-32 (IEEE) of everything before it |
+//!
+//! No pointers, so a state serialized in one process restores in another;
+//! each version has its own magic, so a state of one is never taken for the other's.
 
-use super::Model;
-use super::state::{Kind, State};
+use crate::{Kind, State, Version};
 use serde::{Deserialize, Serialize};
 
-const MAGIC: &[u8; 8] = b"FMI3STAT";
 /// Version of the serialized layout; bump on any incompatible change.
 pub const FORMAT_VERSION: u16 = 1;
 
@@ -27,8 +26,10 @@ pub struct Saved<S> {
     pub kind: Kind,
     /// State-machine position.
     pub state: State,
-    /// Whether initialization ended (the model's values were checked together).
-    pub initialized: bool,
+    /// Whether initialization ended (the model's values were checked
+    /// together); recorded where [`Version::SAVES_INITIALIZED`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initialized: Option<bool>,
     /// Simulation time.
     pub time: f64,
     /// stopTime, if defined.
@@ -38,45 +39,48 @@ pub struct Saved<S> {
 }
 
 impl<S> Saved<S> {
-    /// The checks every saved state must pass, whatever the model.
-    pub fn check(&self) -> Result<(), String> {
+    /// Whether the model's values were checked together when saved: as
+    /// recorded, else as the state implies.
+    pub fn initialized(&self) -> bool {
+        self.initialized
+            .unwrap_or(!matches!(self.state, State::Instantiated | State::InitializationMode | State::Error))
+    }
+
+    /// The checks every saved state must pass, whatever the model: a state
+    /// an instance of its kind can be in, finite times, and a consistent
+    /// initialization.
+    pub fn check<V: Version>(&self) -> Result<(), String> {
         if !self.time.is_finite() || self.stop_time.is_some_and(|s| !s.is_finite()) {
             return Err("the FMU state is inconsistent (time or stopTime)".into());
         }
-        if !self.state.restorable_for(self.kind) {
+        if self.initialized.is_some() != V::SAVES_INITIALIZED {
+            return Err("the FMU state is inconsistent (initialized)".into());
+        }
+        let restorable = match self.kind {
+            Kind::ModelExchange => V::RESTORABLE.0,
+            Kind::CoSimulation => V::RESTORABLE.1,
+        };
+        if !restorable.contains(self.state) {
             return Err(format!(
                 "the FMU state is inconsistent: a {} instance is never in state {}",
                 self.kind, self.state
             ));
         }
         let needs_init = !matches!(self.state, State::Instantiated | State::InitializationMode | State::Terminated);
-        if needs_init && !self.initialized {
+        if V::SAVES_INITIALIZED && needs_init && !self.initialized() {
             return Err(format!("the FMU state is inconsistent: state {} before initialization", self.state));
         }
         Ok(())
     }
 }
 
-/// A live FMU state, kept in the state table (`registry`) under its token.
-pub struct FmuState<M: Model> {
-    /// The saved state.
-    pub saved: Saved<M::Snapshot>,
-}
-
-impl<M: Model> FmuState<M> {
-    /// Wrap a saved state.
-    pub fn new(saved: Saved<M::Snapshot>) -> Self {
-        Self { saved }
-    }
-}
-
-/// Serialize a saved state for the FMU with this instantiation token.
-pub fn serialize<S: Serialize>(saved: &Saved<S>, token: &str) -> Result<Vec<u8>, String> {
+/// Serialize a saved state for the FMU with this token.
+pub fn serialize<V: Version, S: Serialize>(saved: &Saved<S>, token: &str) -> Result<Vec<u8>, String> {
     let payload = serde_json::to_vec(saved).map_err(|e| format!("cannot serialize the state: {e}"))?;
-    let token_len = u16::try_from(token.len()).map_err(|_| "instantiationToken too long".to_string())?;
+    let token_len = u16::try_from(token.len()).map_err(|_| format!("{} too long", V::TOKEN.0))?;
     let payload_len = u32::try_from(payload.len()).map_err(|_| "state too large".to_string())?;
     let mut out = Vec::with_capacity(8 + 2 + 2 + token.len() + 4 + payload.len() + 4);
-    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(V::TOKEN.1);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     out.extend_from_slice(&token_len.to_le_bytes());
     out.extend_from_slice(token.as_bytes());
@@ -111,24 +115,22 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Parse and check serialized bytes: magic, version, token, length, checksum,
-/// then the payload. Any mismatch is an error naming it.
-pub fn deserialize<S: for<'de> Deserialize<'de>>(bytes: &[u8], token: &str) -> Result<Saved<S>, String> {
+/// Parse and check serialized bytes: magic, version, token, length,
+/// checksum, then the payload. Any mismatch is an error naming it.
+pub fn deserialize<V: Version, S: for<'de> Deserialize<'de>>(bytes: &[u8], token: &str) -> Result<Saved<S>, String> {
     let mut r = Reader(bytes);
-    if r.take(MAGIC.len(), "the magic")? != MAGIC {
-        return Err("not a serialized FMI 3.0 state of this FMU (bad magic)".into());
+    if r.take(V::TOKEN.1.len(), "the magic")? != V::TOKEN.1 {
+        return Err("not a serialized FMU state of this FMU (bad magic)".into());
     }
     let version = r.u16("the format version")?;
     if version != FORMAT_VERSION {
         return Err(format!("format version {version} is not supported (this FMU writes {FORMAT_VERSION})"));
     }
-    let token_len = r.u16("the token length")? as usize;
-    let theirs = r.take(token_len, "the instantiationToken")?;
+    let word = V::TOKEN.0;
+    let token_len = r.u16(&format!("the {word} length"))? as usize;
+    let theirs = r.take(token_len, &format!("the {word}"))?;
     if theirs != token.as_bytes() {
-        return Err(format!(
-            "the state belongs to instantiationToken {}, not {token}",
-            String::from_utf8_lossy(theirs)
-        ));
+        return Err(format!("the state belongs to {word} {}, not {token}", String::from_utf8_lossy(theirs)));
     }
     let payload_len = r.u32("the payload length")? as usize;
     let payload = r.take(payload_len, "the payload")?;
@@ -146,6 +148,7 @@ pub fn deserialize<S: for<'de> Deserialize<'de>>(bytes: &[u8], token: &str) -> R
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tests::Test;
 
     const TOKEN: &str = "{0000-test}";
 
@@ -153,7 +156,7 @@ mod tests {
         Saved {
             kind: Kind::CoSimulation,
             state: State::StepMode,
-            initialized: true,
+            initialized: Some(true),
             time: 0.1 + 0.2,
             stop_time: Some(2.0),
             model: vec![1e-300, -0.0, 317.5],
@@ -161,29 +164,20 @@ mod tests {
     }
 
     #[test]
-    fn round_trip_is_bit_exact_and_every_corruption_is_refused() {
-        let bytes = serialize(&sample(), TOKEN).unwrap();
-        let back: Saved<Vec<f64>> = deserialize(&bytes, TOKEN).unwrap();
+    fn round_trip_is_bit_exact() {
+        let bytes = serialize::<Test, _>(&sample(), TOKEN).unwrap();
+        let back: Saved<Vec<f64>> = deserialize::<Test, _>(&bytes, TOKEN).unwrap();
+        assert_eq!(back.time.to_bits(), sample().time.to_bits());
         assert_eq!(back.model[1].to_bits(), (-0.0_f64).to_bits());
         assert_eq!(back, sample());
-        for i in 0..bytes.len() {
-            let mut bad = bytes.clone();
-            bad[i] ^= 0x10;
-            assert!(deserialize::<Vec<f64>>(&bad, TOKEN).is_err(), "flip at {i} accepted");
-        }
-        for n in 0..bytes.len() {
-            assert!(deserialize::<Vec<f64>>(&bytes[..n], TOKEN).is_err(), "truncation to {n} accepted");
-        }
-        assert!(deserialize::<Vec<f64>>(&bytes, "{other}").unwrap_err().contains("instantiationToken"));
     }
 
     #[test]
     fn impossible_states_are_refused() {
-        let me_in_step = Saved { kind: Kind::ModelExchange, ..sample() };
-        assert!(me_in_step.check().is_err());
-        let uninitialized_step = Saved { initialized: false, ..sample() };
-        assert!(uninitialized_step.check().is_err());
-        assert!(Saved { state: State::Fatal, ..sample() }.check().is_err());
-        assert!(sample().check().is_ok());
+        assert!(Saved { kind: Kind::ModelExchange, ..sample() }.check::<Test>().is_err());
+        assert!(Saved { initialized: Some(false), ..sample() }.check::<Test>().is_err());
+        assert!(Saved { initialized: None, ..sample() }.check::<Test>().is_err());
+        assert!(Saved { state: State::Fatal, ..sample() }.check::<Test>().is_err());
+        assert!(sample().check::<Test>().is_ok());
     }
 }

@@ -1,79 +1,67 @@
 //! The one guarded entry point every export goes through, and the helpers
 //! that turn C arguments into safe Rust values.
 
-use super::instance::Instance;
-use super::registry::{self, Registered, SlotExt};
-use super::state::{Allowed, State};
-use super::types::{fmi3Instance, fmi3Status, fmi3String};
+use crate::registry::{self, Registered};
+use crate::{Allowed, Instance, State, Status, Version};
 use std::borrow::Cow;
-use std::ffi::CStr;
+use std::ffi::{CStr, c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-/// Run `body` on the instance behind `instance`: refuse a pointer that is
-/// not a live instance of this FMU (null, foreign, bogus or freed: see
-/// [`registry`]) and one that another call holds, check the state machine,
-/// catch panics, and on failure log the reason and move to Terminated
-/// (fmi3Error) or Fatal. `body` returns the status on success (OK, Warning,
-/// Discard; it logs those itself) or the reason for an fmi3Error.
-///
-/// A call made from inside the importer's intermediate-update callback
-/// (the instance is then held by fmi3DoStep) is refused with fmi3Error
-/// before the instance is touched: no variable is an intermediate variable.
+/// Run `body` on the instance behind `c`: refuse a pointer that is not a
+/// live instance of this FMU and version (null, foreign, bogus or freed:
+/// see [`registry`]) and one that another call holds (another thread, or a
+/// callback of the master re-entering), check the state machine, catch
+/// panics, and on failure log the reason and move to the version's error
+/// state ([`Version::STATES`]) or Fatal. `body` returns the status on
+/// success (OK, Warning, Discard; it logs those itself) or the reason for
+/// an Error.
 ///
 /// # Safety
-/// None for `instance`, which may be any value; `body` is called with the
-/// instance held exclusively.
-pub unsafe fn guarded<M: Registered>(
-    instance: fmi3Instance,
+/// None for `c`, which may be any value; `body` is called with the instance
+/// held exclusively.
+pub unsafe fn guarded<V: Version, M: Registered<V>>(
+    c: *mut c_void,
     func: &'static str,
     allowed: Allowed,
-    body: impl FnOnce(&mut Instance<M>) -> Result<fmi3Status, String>,
-) -> fmi3Status {
-    let Some(slot) = registry::slot_of::<M>(instance) else { return fmi3Status::fmi3Error };
-    let held = match slot.try_hold::<M>() {
+    body: impl FnOnce(&mut Instance<M>) -> Result<Status, String>,
+) -> Status {
+    let Some(slot) = M::registry().slot_of(c) else { return Status::Error };
+    let held = match slot.try_enter() {
         Ok(held) => held,
-        Err(refusal) => return registry::refused(slot, func, refusal),
+        Err(refusal) => return registry::refused::<V>(slot, func, refusal),
     };
-    // SAFETY: held by this call; the reference ends before the release.
-    let inst = unsafe { slot.instance::<M>(&held) };
+    // SAFETY: held by this call, a slot of M's registry; the reference ends before the release.
+    let inst = unsafe { registry::instance::<M>(&held) };
     let status = if allowed.kind().is_some_and(|k| k != inst.kind) || !allowed.contains(inst.state) {
-        not_allowed(inst, func, allowed)
+        let reason = match allowed.kind().filter(|k| *k != inst.kind) {
+            Some(kind) => format!("{func}: only for {kind} instances; this one is {}", inst.kind),
+            None => format!("{func}: not allowed in state {}", inst.state),
+        };
+        fail::<V, M>(inst, Status::Error, &reason)
     } else {
         // The body's error becomes a status inside: a plain status leaves catch_unwind.
         let run = catch_unwind(AssertUnwindSafe(|| match body(&mut *inst) {
             Ok(status) => status,
-            Err(reason) => fail(inst, fmi3Status::fmi3Error, &format!("{func}: {reason}")),
+            Err(reason) => fail::<V, M>(inst, Status::Error, &format!("{func}: {reason}")),
         }));
-        run.unwrap_or_else(|panic| panicked(inst, func, panic.as_ref()))
+        run.unwrap_or_else(|panic| {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            fail::<V, M>(inst, Status::Fatal, &format!("{func}: internal error (panic): {what}"))
+        })
     };
     slot.release(held);
     status
 }
 
-/// A call the instance's kind or state does not allow: refused, logged.
-fn not_allowed<M>(inst: &mut Instance<M>, func: &str, allowed: Allowed) -> fmi3Status {
-    let reason = match allowed.kind().filter(|k| *k != inst.kind) {
-        Some(kind) => format!("{func}: only for {kind} instances; this one is {}", inst.kind),
-        None => format!("{func}: not allowed in state {}", inst.state),
-    };
-    fail(inst, fmi3Status::fmi3Error, &reason)
-}
-
-fn panicked<M>(inst: &mut Instance<M>, func: &str, panic: &(dyn std::any::Any + Send)) -> fmi3Status {
-    let what = panic
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| panic.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".into());
-    fail(inst, fmi3Status::fmi3Fatal, &format!("{func}: internal error (panic): {what}"))
-}
-
-/// Log `reason` and move to the state that `status` implies: Terminated
-/// after fmi3Error (FMI 3.0 section 2.3.1), Fatal after fmi3Fatal.
-pub fn fail<M>(inst: &mut Instance<M>, status: fmi3Status, reason: &str) -> fmi3Status {
+/// Log `reason` and move to the state that `status` implies.
+pub fn fail<V: Version, M>(inst: &mut Instance<M>, status: Status, reason: &str) -> Status {
     inst.state = match (inst.state, status) {
-        (State::Fatal, _) | (_, fmi3Status::fmi3Fatal) => State::Fatal,
-        _ => State::Terminated,
+        (State::Fatal, _) | (_, Status::Fatal) => State::Fatal,
+        _ => V::STATES.1,
     };
     inst.logger.log(status, reason);
     status
@@ -109,6 +97,7 @@ pub unsafe fn slice_out<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a 
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
 }
 
+/// Why an array argument is refused.
 fn bad_array(null: bool, what: &str, n: usize) -> String {
     if null { format!("{what} is NULL but n = {n}") } else { format!("n = {n} is larger than any array") }
 }
@@ -126,7 +115,7 @@ pub fn check_counts(n_vr: usize, n_values: usize) -> Result<(), String> {
 ///
 /// # Safety
 /// If non-null, `s` must be a NUL-terminated string.
-pub unsafe fn str_arg<'a>(s: fmi3String) -> Option<Cow<'a, str>> {
+pub unsafe fn str_arg<'a>(s: *const c_char) -> Option<Cow<'a, str>> {
     // SAFETY: non-null and NUL-terminated per the contract.
     (!s.is_null()).then(|| unsafe { CStr::from_ptr(s) }.to_string_lossy())
 }

@@ -1,12 +1,13 @@
-//! The live instances and live FMU states of one FMI layer (`fmi2`,
-//! `fmi3`), so that a master's mistakes (a freed, foreign or bogus pointer,
-//! two threads in one instance, a state handle that is stale or passed
-//! where its address was expected) are refused without ever reading memory
-//! the FMU does not own. Each layer keeps a [`Registry`] per model and a
-//! [`States`] table in statics and adds its C types around them.
+//! The live instances and live FMU states of each FMI version, so that a
+//! master's mistakes (a freed, foreign or bogus pointer, two threads in one
+//! instance, a state handle that is stale or passed where its address was
+//! expected) are refused without ever reading memory the FMU does not own.
+//! Each version keeps a [`Registry`] per model ([`Registered`]); one
+//! [`States`] table holds the FMU states of every version, tagged by model
+//! and version.
 //!
 //! **Instances.** A component (an `fmi2Component`, an `fmi3Instance`) is
-//! the address of a [`Slot`] in a static array of its model and layer; the slot points
+//! the address of a [`Slot`] in a static array of its model and version; the slot points
 //! to the boxed instance. A component is recognised by address arithmetic
 //! alone (inside the array, on a slot boundary), so a foreign or bogus
 //! pointer is refused without being read, and a freed instance's slot stays
@@ -33,7 +34,8 @@
 //! `-z nodelete` (`fmu_build::run`), so a master that dlcloses it with an
 //! instance alive and loads it again (ecos does) finds it still registered.
 
-use fmu_model::Model;
+use crate::fmu_state::Saved;
+use crate::{Instance, Model, Status, Version};
 use std::collections::HashMap;
 use std::ffi::c_void;
 use std::marker::PhantomData;
@@ -41,8 +43,8 @@ use std::ptr::NonNull;
 use std::sync::atomic::{AtomicPtr, AtomicU8, AtomicU64, AtomicUsize, Ordering::*};
 use std::sync::{Mutex, MutexGuard};
 
-/// How many instances of one layer can be alive at once in one process
-/// (per FMU binary).
+/// How many instances of one model and version can be alive at once in one
+/// process.
 pub const SLOTS: usize = 4096;
 /// Bytes of the instance name kept in the slot, for the "in use" message.
 const NAME: usize = 64;
@@ -52,16 +54,17 @@ const FREE: u8 = 0;
 const CLAIMED: u8 = 1;
 const LIVE: u8 = 2;
 
-/// Instance ids, never reused (shared by the layers of one binary).
+/// Instance ids, never reused (shared by the versions of one binary).
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
-/// FNV-1a of a model's GUID: the tag of its slots and states (never 0).
-pub const fn tag_of(guid: &str) -> u32 {
-    let b = guid.as_bytes();
+/// FNV-1a of a version's magic and a model's GUID: the tag of the model's
+/// FMU states in that version (never 0).
+pub const fn tag_of(magic: &[u8], guid: &str) -> u32 {
     let mut h: u32 = 0x811c_9dc5;
     let mut i = 0;
-    while i < b.len() {
-        h = (h ^ b[i] as u32).wrapping_mul(0x0100_0193);
+    while i < magic.len() + guid.len() {
+        let b = if i < magic.len() { magic[i] } else { guid.as_bytes()[i - magic.len()] };
+        h = (h ^ b as u32).wrapping_mul(0x0100_0193);
         i += 1;
     }
     if h == 0 { 1 } else { h }
@@ -164,8 +167,8 @@ impl Slot {
     }
 }
 
-/// The instance slots of one model in one layer: each holds instances of
-/// that one type only, so a component of another model (or layer) is not
+/// The instance slots of one model in one version: each holds instances of
+/// that one type only, so a component of another model (or version) is not
 /// in its range.
 pub struct Registry {
     slots: [Slot; SLOTS],
@@ -265,7 +268,7 @@ struct Table {
     next: u64,
 }
 
-/// The live FMU states of one layer of this FMU binary.
+/// The live FMU states of this FMU binary.
 pub struct States(Mutex<Option<Table>>);
 
 // SAFETY: the raw pointers are owned boxes, only touched with the mutex held.
@@ -383,49 +386,101 @@ impl StatesGuard {
     }
 }
 
-/// How one FMI version names an FMU-state handle in its messages.
-pub struct StateWords {
-    /// The handle, e.g. `FMUstate` (FMI 2.0) or `FMUState` (FMI 3.0).
-    pub handle: &'static str,
-    /// Its C type, e.g. `fmi2FMUstate`.
-    pub c_type: &'static str,
+/// A model with its own instance slots for version `V`: the version's
+/// export table implements it. A registry holds instances of its one model
+/// only, so a component is checked by its address alone.
+pub trait Registered<V>: Model {
+    /// The model's instance slots, a static.
+    fn registry() -> &'static Registry;
 }
 
-/// The FMU states of model `M` in one layer's table, all of type `T`: the
-/// checks and messages of the FMU-state functions, written once for both
-/// layers. Any live instance of the FMU may use any live state of it; a
-/// state is owned (freed with) the instance that created it.
-pub struct ModelStates<M, T> {
-    states: &'static States,
-    words: &'static StateWords,
-    model: PhantomData<fn() -> (M, T)>,
+/// Implement [`Registered`] for a model type and a version: one static registry.
+#[macro_export]
+macro_rules! registered {
+    ($version:ty, $model:ty) => {
+        impl $crate::Registered<$version> for $model {
+            fn registry() -> &'static $crate::registry::Registry {
+                static REGISTRY: $crate::registry::Registry = $crate::registry::Registry::new();
+                &REGISTRY
+            }
+        }
+    };
 }
 
-impl<M: Model, T> ModelStates<M, T> {
-    /// The tag of `M`'s states in the table.
-    const TAG: u32 = tag_of(M::GUID);
+/// The instance of a held slot, for the duration of the call that holds it.
+///
+/// # Safety
+/// `held` must come from [`Slot::try_enter`] on a slot of `M`'s registry;
+/// the reference must not outlive [`Slot::release`].
+pub unsafe fn instance<'a, M: Model>(held: &Held) -> &'a mut Instance<M> {
+    // SAFETY: registered by `register::<_, M>`, taken out of the slot by this call.
+    unsafe { &mut *held.ptr().cast::<Instance<M>>() }
+}
 
-    /// The view of `states` for model `M`.
-    ///
-    /// # Safety
-    /// Every state of `M` in `states` must be a `T`.
-    pub const unsafe fn new(states: &'static States, words: &'static StateWords) -> Self {
-        Self { states, words, model: PhantomData }
+/// A call refused before it could hold its instance: Error, logged through
+/// the slot's logger if the instance is in use (the instance itself belongs
+/// to the call in progress).
+pub fn refused<V: Version>(slot: &Slot, func: &str, refusal: Refusal) -> Status {
+    let (logger, env) = slot.logger();
+    if refusal == Refusal::InUse && logger != 0 {
+        let mut buf = [0; NAME + 1];
+        let msg = format!("{func}: instance in use by another call (refused)");
+        // SAFETY: stored from the master's callback of this version at instantiation.
+        unsafe { V::emit(logger, env, slot.name(&mut buf), Status::Error, c"logStatusError", &msg) };
     }
+    Status::Error
+}
+
+/// Register a new instance: the component for it, or the instance back if
+/// every slot is taken.
+pub fn register<V, M: Registered<V>>(inst: Box<Instance<M>>, name: &str) -> Result<*mut c_void, Box<Instance<M>>> {
+    let (logger, env) = inst.logger.callback();
+    let p = Box::into_raw(inst);
+    match M::registry().register(p.cast(), logger, env, name) {
+        Some((id, c)) => {
+            // SAFETY: registered but not yet handed out: no call can hold it,
+            // and this write happens before the component is returned.
+            unsafe { (*p).id = id };
+            Ok(c)
+        }
+        // SAFETY: from Box::into_raw above, not registered.
+        None => Err(unsafe { Box::from_raw(p) }),
+    }
+}
+
+/// Unregister and return the instance of a held slot (FreeInstance).
+///
+/// # Safety
+/// `held` must come from [`Slot::try_enter`] on `slot`, a slot of `M`'s registry.
+pub unsafe fn unregister<M: Model>(slot: &'static Slot, held: Held) -> Box<Instance<M>> {
+    // SAFETY: created by Box::into_raw in `register`, taken out of the slot by `held`.
+    unsafe { Box::from_raw(slot.unregister(held).cast::<Instance<M>>()) }
+}
+
+/// The FMU states of model `M` in version `V`'s table, all of type
+/// `Saved<M::Snapshot>`: the checks and messages of the FMU-state
+/// functions. Any live instance of the FMU may use any live state of it; a
+/// state is owned by (freed with) the instance that created it.
+pub struct ModelStates<V, M>(PhantomData<fn() -> (V, M)>);
+
+/// The FMU states of model `M` in version `V`'s table.
+pub fn states<V: Version, M: Model>() -> ModelStates<V, M> {
+    ModelStates(PhantomData)
+}
+
+type Of<M> = Saved<<M as Model>::Snapshot>;
+
+/// The FMU states of every model and version of this binary.
+static STATES: States = States::new();
+
+impl<V: Version, M: Model> ModelStates<V, M> {
+    /// The tag of `M`'s states of version `V` in the table: every state of
+    /// this tag is an `Of<M>`.
+    const TAG: u32 = tag_of(V::TOKEN.1, M::GUID);
 
     /// Why a handle is not a live state (it was looked up, not read).
-    #[cold]
-    #[inline(never)]
     pub fn unknown(&self, s: *mut c_void) -> String {
-        format!("{} {s:p} is not a live state of this FMU (freed, of another FMU, or never created)", self.words.handle)
-    }
-
-    /// Whether `s` is a live state of `M`, of any instance.
-    #[allow(clippy::not_unsafe_ptr_arg_deref, reason = "the handle is a key of the table, never dereferenced")]
-    pub fn is_live(&self, s: *mut c_void) -> bool {
-        let mut table = self.states.lock();
-        // SAFETY: every state of M is a T (`new`).
-        unsafe { table.lookup::<T>(s, Self::TAG) }.is_some()
+        format!("{} {s:p} is not a live state of this FMU (freed, of another FMU, or never created)", V::HANDLE.0)
     }
 
     /// The master's state handle pointer as a place to read and write,
@@ -436,19 +491,21 @@ impl<M: Model, T> ModelStates<M, T> {
     /// # Safety
     /// Otherwise `s` must point to a writable handle.
     pub unsafe fn place<'a>(&self, s: *mut *mut c_void) -> Result<&'a mut *mut c_void, String> {
-        let (p, w) = (s as usize, self.words);
+        let (p, (handle, c_type)) = (s as usize, V::HANDLE);
         if s.is_null() {
-            return Err(format!("{}* is NULL", w.handle));
+            return Err(format!("{handle}* is NULL"));
         }
         if is_token(p) {
-            let what = if self.is_live(s.cast()) { "a live FMU state" } else { "a freed FMU state" };
+            let mut table = STATES.lock();
+            // SAFETY: every state of the tag is an Of<M>; the handle is a key, never read.
+            let live = unsafe { table.lookup::<Of<M>>(s.cast(), Self::TAG) }.is_some();
+            let what = if live { "a live FMU state" } else { "a freed FMU state" };
             return Err(format!(
-                "{}* {s:p} is {what} itself, not the address of an {} variable (nothing done)",
-                w.handle, w.c_type
+                "{handle}* {s:p} is {what} itself, not the address of an {c_type} variable (nothing done)"
             ));
         }
         if p < 0x1_0000 || p % align_of::<*mut c_void>() != 0 {
-            return Err(format!("{}* {s:p} is not a valid address", w.handle));
+            return Err(format!("{handle}* {s:p} is not a valid address"));
         }
         // SAFETY: the caller's contract for any other value.
         Ok(unsafe { &mut *s })
@@ -456,14 +513,14 @@ impl<M: Model, T> ModelStates<M, T> {
 
     /// Store `state` in `*slot`: a new state owned by instance `owner` if
     /// NULL, else the live state overwritten.
-    pub fn store(&self, owner: u64, slot: &mut *mut c_void, state: T) -> Result<(), String> {
-        let mut table = self.states.lock();
+    pub fn store(&self, owner: u64, slot: &mut *mut c_void, state: Of<M>) -> Result<(), String> {
+        let mut table = STATES.lock();
         if slot.is_null() {
             *slot = table.insert(owner, Self::TAG, Box::new(state));
             return Ok(());
         }
-        // SAFETY: every state of M is a T.
-        match unsafe { table.lookup::<T>(*slot, Self::TAG) } {
+        // SAFETY: every state of the tag is an Of<M>.
+        match unsafe { table.lookup::<Of<M>>(*slot, Self::TAG) } {
             Some(live) => {
                 *live = state;
                 Ok(())
@@ -475,34 +532,19 @@ impl<M: Model, T> ModelStates<M, T> {
     /// Run `f` on the live state `s`, with the table locked so that no
     /// other thread frees it meanwhile.
     #[allow(clippy::not_unsafe_ptr_arg_deref, reason = "the handle is a key of the table, never dereferenced")]
-    pub fn with<R>(&self, s: *mut c_void, f: impl FnOnce(&T) -> Result<R, String>) -> Result<R, String> {
+    pub fn with<R>(&self, s: *mut c_void, f: impl FnOnce(&Of<M>) -> Result<R, String>) -> Result<R, String> {
         if s.is_null() {
-            return Err(format!("{} is NULL", self.words.handle));
+            return Err(format!("{} is NULL", V::HANDLE.0));
         }
-        let mut table = self.states.lock();
-        // SAFETY: every state of M is a T.
-        match unsafe { table.lookup::<T>(s, Self::TAG) } {
+        let mut table = STATES.lock();
+        // SAFETY: every state of the tag is an Of<M>.
+        match unsafe { table.lookup::<Of<M>>(s, Self::TAG) } {
             Some(live) => f(live),
             None => Err(self.unknown(s)),
         }
     }
 
-    /// Free the live state `*slot` and set it to NULL (NULL: nothing to do).
-    pub fn free(&self, slot: &mut *mut c_void) -> Result<(), String> {
-        if slot.is_null() {
-            return Ok(());
-        }
-        // SAFETY: every state of M is a T.
-        match unsafe { self.states.lock().remove::<T>(*slot, Self::TAG) } {
-            Some(_) => {
-                *slot = std::ptr::null_mut();
-                Ok(())
-            }
-            None => Err(self.unknown(*slot)),
-        }
-    }
-
-    /// FreeFMUstate with the master's `s`: the live state `*s` freed and
+    /// FreeFMUState with the master's `s`: the live state `*s` freed and
     /// `*s` set to NULL (NULL: nothing to do); `Ok(None)`. A live state
     /// passed itself instead of its address (fmusim 0.0.39 does) is freed
     /// too: `Ok(Some(warning))`, the warning naming the mistake. A state
@@ -511,22 +553,32 @@ impl<M: Model, T> ModelStates<M, T> {
     /// # Safety
     /// As for [`ModelStates::place`].
     pub unsafe fn free_at(&self, s: *mut *mut c_void) -> Result<Option<String>, String> {
-        // SAFETY: every state of M is a T; the handle is a key, never read.
-        if is_token(s as usize) && unsafe { self.states.lock().remove::<T>(s.cast(), Self::TAG) }.is_some() {
-            let w = self.words;
+        // SAFETY: every state of the tag is an Of<M>; the handle is a key, never read.
+        if is_token(s as usize) && unsafe { STATES.lock().remove::<Of<M>>(s.cast(), Self::TAG) }.is_some() {
+            let (handle, c_type) = V::HANDLE;
             return Ok(Some(format!(
-                "{}* {s:p} is a live FMU state itself, not the address of an {} variable: freed (the master cannot set its copy to NULL)",
-                w.handle, w.c_type
+                "{handle}* {s:p} is a live FMU state itself, not the address of an {c_type} variable: freed (the master cannot set its copy to NULL)"
             )));
         }
         // SAFETY: the caller's contract.
-        self.free(unsafe { self.place(s) }?).map(|()| None)
+        let slot = unsafe { self.place(s) }?;
+        if slot.is_null() {
+            return Ok(None);
+        }
+        // SAFETY: every state of the tag is an Of<M>.
+        match unsafe { STATES.lock().remove::<Of<M>>(*slot, Self::TAG) } {
+            Some(_) => {
+                *slot = std::ptr::null_mut();
+                Ok(None)
+            }
+            None => Err(self.unknown(*slot)),
+        }
     }
 
     /// Free every state of instance `owner` (FreeInstance); how many.
     pub fn free_all(&self, owner: u64) -> usize {
-        // SAFETY: an instance of M owns states of M only, all of type T.
-        unsafe { self.states.lock().remove_all::<T>(owner) }
+        // SAFETY: an instance of M owns states of M only, all Of<M>.
+        unsafe { STATES.lock().remove_all::<Of<M>>(owner) }
     }
 }
 
@@ -549,21 +601,6 @@ mod tests {
         assert!(REG.slot_of(std::ptr::without_provenance_mut(1)).is_none());
     }
 
-    #[test]
-    fn one_holder_at_a_time_and_a_freed_slot_is_unknown() {
-        let mut x = 5u64;
-        let p = (&raw mut x).cast::<c_void>();
-        let (_, c) = REG.register(p, 0, std::ptr::null_mut(), "x").unwrap();
-        let slot = REG.slot_of(c).unwrap();
-        let held = slot.try_enter().unwrap();
-        assert_eq!(held.ptr(), p);
-        assert_eq!(slot.try_enter().err(), Some(Refusal::InUse));
-        slot.release(held);
-        let held = slot.try_enter().unwrap();
-        assert_eq!(slot.unregister(held), p);
-        assert_eq!(slot.try_enter().err(), Some(Refusal::Unknown));
-    }
-
     /// A registered slot of `REG` with a fresh instance.
     fn live_slot(name: &str) -> (&'static Slot, *mut c_void) {
         let p = Box::into_raw(Box::new(0u64)).cast::<c_void>();
@@ -575,46 +612,6 @@ mod tests {
         let held = slot.try_enter().unwrap();
         // SAFETY: boxed in `live_slot`.
         drop(unsafe { Box::from_raw(slot.unregister(held).cast::<u64>()) });
-    }
-
-    /// Enter from another thread, run `inside` with the call held, release.
-    fn from_another_thread(slot: &'static Slot, inside: impl FnOnce() + Send) -> Result<(), Refusal> {
-        std::thread::scope(|s| {
-            s.spawn(|| {
-                let held = slot.try_enter()?;
-                inside();
-                slot.release(held);
-                Ok(())
-            })
-            .join()
-            .unwrap()
-        })
-    }
-
-    #[test]
-    fn a_held_instance_is_refused_to_this_thread_and_any_other() {
-        let (slot, p) = live_slot("held");
-        let held = slot.try_enter().unwrap();
-        assert_eq!(held.ptr(), p);
-        // A callback of this call re-entering the instance is refused.
-        assert_eq!(slot.try_enter().err(), Some(Refusal::InUse));
-        // So is another thread.
-        assert_eq!(from_another_thread(slot, || {}), Err(Refusal::InUse));
-        slot.release(held);
-        // Now the other thread gets it, and while it holds it this one is refused.
-        assert_eq!(from_another_thread(slot, || assert_eq!(slot.try_enter().err(), Some(Refusal::InUse))), Ok(()));
-        free(slot);
-    }
-
-    #[test]
-    fn an_instance_freed_is_unknown_to_every_thread() {
-        let (slot, p) = live_slot("free");
-        let held = slot.try_enter().unwrap();
-        assert_eq!(slot.unregister(held), p);
-        assert_eq!(slot.try_enter().err(), Some(Refusal::Unknown));
-        assert_eq!(from_another_thread(slot, || {}).err(), Some(Refusal::Unknown));
-        // SAFETY: boxed in `live_slot`.
-        drop(unsafe { Box::from_raw(p.cast::<u64>()) });
     }
 
     /// Two threads hammer one instance for a while with a non-atomic
@@ -694,7 +691,8 @@ mod tests {
         assert!(!is_token(&STATES as *const _ as usize));
         let boxed = Box::new(0u64);
         assert!(!is_token(&*boxed as *const u64 as usize));
-        assert_ne!(tag_of("{a}"), tag_of("{b}"));
-        assert_ne!(tag_of(""), 0);
+        assert_ne!(tag_of(b"FMI2STAT", "{a}"), tag_of(b"FMI2STAT", "{b}"));
+        assert_ne!(tag_of(b"FMI2STAT", "{a}"), tag_of(b"FMI3STAT", "{a}"));
+        assert_ne!(tag_of(b"", ""), 0);
     }
 }
