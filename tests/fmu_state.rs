@@ -113,7 +113,7 @@ const N: usize = 30;
 // The serialized layout, parsed independently of the FMU
 // ---------------------------------------------------------------------------
 
-/// The fields of a serialized state (layout of fmi2/src/fmu_state.rs:
+/// The fields of a serialized state (layout of fmi-core/src/fmu_state.rs:
 /// magic, u16 version, u16 + GUID, u32 + payload, CRC-32 of the rest; LE).
 #[derive(Clone, Debug, PartialEq)]
 struct Parts {

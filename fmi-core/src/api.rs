@@ -702,14 +702,3 @@ pub unsafe fn get_vector<V: Version, M: Registered<V>>(
         })
     }
 }
-
-/// Write a number the model declares (states, event indicators) through `n`.
-pub unsafe fn get_number<V: Version, M: Registered<V>>(
-    func: &'static str,
-    allowed: Allowed,
-    c: *mut c_void,
-    n: *mut usize,
-    (value, what): (usize, &'static str),
-) -> Status {
-    unsafe { call::<V, M>(func, allowed, c, |_| write_out(n, value, what)) }
-}

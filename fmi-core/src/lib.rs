@@ -156,12 +156,6 @@ pub enum State {
     Fatal,
 }
 
-impl State {
-    const fn bit(self) -> u16 {
-        1 << self as u16
-    }
-}
-
 impl fmt::Display for State {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         fmt::Debug::fmt(self, f)
@@ -181,7 +175,7 @@ impl Allowed {
         let mut bits = 0;
         let mut i = 0;
         while i < states.len() {
-            bits |= states[i].bit();
+            bits |= 1 << states[i] as u16;
             i += 1;
         }
         Self { bits, only: None }
@@ -194,7 +188,7 @@ impl Allowed {
 
     /// Whether a call is allowed in `s`.
     pub const fn contains(self, s: State) -> bool {
-        self.bits & s.bit() != 0
+        self.bits & (1 << s as u16) != 0
     }
 
     /// The kind of instance the function is for, if restricted.
@@ -312,10 +306,15 @@ pub(crate) mod tests {
         let mut seen = None;
         // SAFETY: any pointer is allowed.
         unsafe {
-            guard::guarded::<Test, Panicky>(c, "seen", Allowed::of(&[State::StepMode, State::Fatal]), |i| {
-                seen = Some((i.model.sets, i.state));
-                Ok(Status::Ok)
-            })
+            guard::guarded::<Test, Panicky>(
+                c,
+                "seen",
+                Allowed::of(&[State::StepMode, State::Terminated, State::Fatal]),
+                |i| {
+                    seen = Some((i.model.sets, i.state));
+                    Ok(Status::Ok)
+                },
+            )
         };
         seen.expect("a live instance")
     }
@@ -357,12 +356,7 @@ pub(crate) mod tests {
         }
         // SAFETY: a live instance.
         let status = unsafe { api::not_declared::<Test, Panicky>("refused", ANY, c, "never") };
-        let state = unsafe {
-            guard::guarded::<Test, Panicky>(c, "seen", ANY, |i| {
-                Ok(if i.state == State::Terminated { Status::Ok } else { Status::Warning })
-            })
-        };
-        assert_eq!((status, state), (Status::Error, Status::Ok));
+        assert_eq!((status, seen(c).1), (Status::Error, State::Terminated));
         // SAFETY: a live instance, freed once.
         unsafe { api::free_instance::<Test, Panicky>("free", c) };
     }

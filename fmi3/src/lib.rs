@@ -353,11 +353,11 @@ macro_rules! export_fmi3 {
             fmi3CompletedIntegratorStep(c: fmi3Instance, _no_prior: fmi3Boolean, enter_event_mode: *mut fmi3Boolean, terminate: *mut fmi3Boolean) -> fmi3Status = completed_integrator_step(COMPLETED_INTEGRATOR_STEP, c, enter_event_mode, terminate);
             fmi3SetTime(c: fmi3Instance, t: fmi3Float64) -> fmi3Status = call(SET_TIME, c, |i| i.set_time(t));
             fmi3SetContinuousStates(c: fmi3Instance, x: *const fmi3Float64, n: usize) -> fmi3Status = set_continuous_states(SET_CONTINUOUS_STATES, c, x, n, ("continuousStates[]", "nContinuousStates"));
-            fmi3GetNumberOfContinuousStates(c: fmi3Instance, n: *mut usize) -> fmi3Status = get_number(GET_NUMBER_OF, c, n, (<$model as $crate::fmi_core::Model>::NUMBER_OF_STATES, "nContinuousStates*"));
+            fmi3GetNumberOfContinuousStates(c: fmi3Instance, n: *mut usize) -> fmi3Status = call(GET_NUMBER_OF, c, |_| write_out(n, <$model as $crate::fmi_core::Model>::NUMBER_OF_STATES, "nContinuousStates*"));
             fmi3GetContinuousStates(c: fmi3Instance, x: *mut fmi3Float64, n: usize) -> fmi3Status = get_vector(GET_CONTINUOUS, c, (States, "continuousStates[]", "nContinuousStates"), x, n);
             fmi3GetNominalsOfContinuousStates(c: fmi3Instance, x: *mut fmi3Float64, n: usize) -> fmi3Status = get_vector(GET_CONTINUOUS, c, (Nominals, "nominals[]", "nContinuousStates"), x, n);
             fmi3GetContinuousStateDerivatives(c: fmi3Instance, dx: *mut fmi3Float64, n: usize) -> fmi3Status = get_vector(GET_CONTINUOUS, c, (Derivatives, "derivatives[]", "nContinuousStates"), dx, n);
-            fmi3GetNumberOfEventIndicators(c: fmi3Instance, n: *mut usize) -> fmi3Status = get_number(GET_NUMBER_OF, c, n, (<$model as $crate::fmi_core::Model>::NUMBER_OF_EVENT_INDICATORS, "nEventIndicators*"));
+            fmi3GetNumberOfEventIndicators(c: fmi3Instance, n: *mut usize) -> fmi3Status = call(GET_NUMBER_OF, c, |_| write_out(n, <$model as $crate::fmi_core::Model>::NUMBER_OF_EVENT_INDICATORS, "nEventIndicators*"));
             fmi3GetEventIndicators(c: fmi3Instance, z: *mut fmi3Float64, n: usize) -> fmi3Status = get_vector(GET_CONTINUOUS, c, (EventIndicators, "eventIndicators[]", "nEventIndicators"), z, n);
             fmi3EnterStepMode(c: fmi3Instance) -> fmi3Status = enter(ENTER_STEP_MODE, c, State::StepMode);
             fmi3GetOutputDerivatives(c: fmi3Instance, vr: *const fmi3ValueReference, n_vr: usize, orders: *const fmi3Int32, v: *mut fmi3Float64, n_v: usize) -> fmi3Status = get_output_derivatives(GET_OUTPUT_DERIVATIVES, c, (vr, n_vr, orders), v, n_v);

@@ -1,6 +1,6 @@
 //! The model trait of this workspace: what an FMU's model binding provides
 //! (variables, phases, steps, events, continuous states, snapshots), in
-//! terms of no FMI version. The FMI layers (the `fmi2` crate, ...) drive any [`Model`];
+//! terms of no FMI version. The FMI core (the `fmi-core` crate) drives any [`Model`];
 //! a model never sees a C type.
 
 #![warn(missing_docs)]

@@ -360,7 +360,7 @@ pub fn set_fmu_state_recovers_from_an_error(fmu: &'static Fmu) {
     }
 }
 
-/// The fields of a serialized state (fmi2/src/fmu_state.rs: magic, u16
+/// The fields of a serialized state (fmi-core/src/fmu_state.rs: magic, u16
 /// version, u16 + GUID, u32 + payload, CRC-32 of the rest; little-endian).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parts {

@@ -100,7 +100,7 @@ pub fn state_bytes(inst: &Instance) -> Vec<u8> {
 }
 
 /// The payload of serialized FMU-state bytes (the layout of
-/// fmi2/src/fmu_state.rs: magic `FMI2STAT`, u16 version, u16 GUID length
+/// fmi-core/src/fmu_state.rs: magic `FMI2STAT`, u16 version, u16 GUID length
 /// and GUID, u32 payload length and payload, CRC-32; little-endian).
 #[track_caller]
 pub fn payload(bytes: &[u8]) -> &[u8] {

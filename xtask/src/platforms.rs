@@ -173,12 +173,8 @@ const NATIVE_ONLY_TESTS: &[(&str, &str)] = &[
 /// name; the model trait and the FMI layers have none), run there too: the physics with the contact
 /// modes, the corner, the road and the discretization, Skyhook, Body, the FMI core with the
 /// instance registry (its two-thread tests, on each platform).
-const EMULATED_UNIT_TESTS: &[(&str, &str)] = &[
-    ("quartercar", "quartercar"),
-    ("skyhook", "skyhook"),
-    ("body", "body"),
-    ("fmi-core", "fmi_core"),
-];
+const EMULATED_UNIT_TESTS: &[(&str, &str)] =
+    &[("quartercar", "quartercar"), ("skyhook", "skyhook"), ("body", "body"), ("fmi-core", "fmi_core")];
 
 /// Random call sequences per FMU in the emulated conformance suite
 /// (`CONFORMANCE_SEQUENCES`; the native run does more, see tests/conformance/random).

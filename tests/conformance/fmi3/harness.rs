@@ -518,7 +518,7 @@ impl Drop for Inst {
 }
 
 /// The JSON payload of serialized FMI 3.0 FMU-state bytes (layout of
-/// fmi3/src/fmu_state.rs: magic `FMI3STAT`, u16 version, u16 token length
+/// fmi-core/src/fmu_state.rs: magic `FMI3STAT`, u16 version, u16 token length
 /// and token, u32 payload length and payload, CRC-32).
 #[track_caller]
 pub fn payload(bytes: &[u8]) -> &[u8] {
