@@ -56,21 +56,24 @@ pub mod api {
     pub fn path_of_file_uri(uri: &str) -> Option<PathBuf> {
         let rest = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:"))?;
         // file:///abs, file:/abs and file://localhost/abs all name /abs.
-        let rest = rest.strip_prefix("localhost").unwrap_or(rest);
-        let bytes = rest.as_bytes();
-        let mut out = Vec::with_capacity(bytes.len());
+        let (bytes, mut out) = (rest.strip_prefix("localhost").unwrap_or(rest).as_bytes(), Vec::new());
         let mut i = 0;
         while i < bytes.len() {
-            if bytes[i] == b'%' && i + 2 < bytes.len() {
-                let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
-                out.push(u8::from_str_radix(hex, 16).ok()?);
-                i += 3;
-            } else {
-                out.push(bytes[i]);
-                i += 1;
-            }
+            let escaped = bytes[i] == b'%' && i + 2 < bytes.len();
+            let hex = || u8::from_str_radix(std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?, 16).ok();
+            out.push(if escaped { hex()? } else { bytes[i] });
+            i += if escaped { 3 } else { 1 };
         }
-        Some(PathBuf::from(String::from_utf8(out).ok()?))
+        String::from_utf8(out).ok().map(PathBuf::from)
+    }
+
+    #[test]
+    fn file_uris() {
+        assert_eq!(path_of_file_uri("file:///tmp/a%20b/resources"), Some(PathBuf::from("/tmp/a b/resources")));
+        assert_eq!(path_of_file_uri("file:/tmp/x"), Some(PathBuf::from("/tmp/x")));
+        assert_eq!(path_of_file_uri("file://localhost/tmp/x"), Some(PathBuf::from("/tmp/x")));
+        assert_eq!(path_of_file_uri("http://host/x"), None);
+        assert_eq!(path_of_file_uri("file:///bad%zz"), None);
     }
 
     /// fmi2Instantiate: NULL without a log call for missing callbacks, and

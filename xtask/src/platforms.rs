@@ -170,9 +170,9 @@ const NATIVE_ONLY_TESTS: &[(&str, &str)] = &[
 ];
 
 /// Unit tests of the workspace's libraries (the package, its lib target's
-/// name; the model trait and the FMI layers have none), run there too: the physics with the contact
-/// modes, the corner, the road and the discretization, Skyhook, Body, the FMI core with the
-/// instance registry (its two-thread tests, on each platform).
+/// name; the model trait and the FMI 3.0 layer have none), run there too: the physics with the
+/// contact modes, the corner, the road and the discretization, Skyhook, Body, the FMI core with the
+/// instance registry (its two-thread tests, on each platform), the FMI 2.0 layer's resource URIs.
 const EMULATED_UNIT_TESTS: &[(&str, &str)] =
     &[("quartercar", "quartercar"), ("skyhook", "skyhook"), ("body", "body"), ("fmi-core", "fmi_core")];
 
