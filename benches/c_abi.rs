@@ -692,6 +692,7 @@ fn road_cases(api: &Api, bench: &mut Bench, opt: &Options, new_hs: &[f64]) {
         });
         assert_eq!(status, OK, "{name}: a call failed");
     }
+    read_after_set(api, bench, steps / 4);
     // The floor of a new h on the ISO road: one pass of 360 sin_cos, as the
     // physics evaluates a sinusoid (libm, the argument taken exactly).
     let omegas: Vec<f64> = (0..360).map(|k| 0.9 * 1.02_f64.powi(k)).collect();
@@ -704,6 +705,54 @@ fn road_cases(api: &Api, bench: &mut Bench, opt: &Options, new_hs: &[f64]) {
         }
         black_box(acc);
     });
+}
+
+/// Read-after-set on the ISO B road: the same calls per step (setReal(F_A),
+/// doStep(1 ms), getReal(all outputs)) in three orders, on one instance per
+/// order: the step line; the read first; the input set between the step and
+/// the read (outputs with direct feedthrough of F_A are stale when read). The
+/// orders run in rounds (one run each, order reversed every other round),
+/// so that a slow phase of the machine hits them alike; medians of the rounds.
+fn read_after_set(api: &Api, bench: &mut Bench, iters: usize) {
+    let f_a = [RealVar::F_A.vr()];
+    let outputs = xml_outputs();
+    let h = 1e-3;
+    const ORDERS: [(&str, &str); 3] = [
+        ("ISO B: setReal(F_A) + doStep(1 ms) + getReal(all outputs)", "iso_set_step_get"),
+        ("ISO B: getReal(all outputs) + setReal(F_A) + doStep(1 ms)", "iso_get_set_step"),
+        ("ISO B: doStep(1 ms) + setReal(F_A) + getReal(all outputs)", "iso_step_set_get"),
+    ];
+    let insts: Vec<Instance<'_>> = ORDERS.iter().map(|_| instance(api, CO_SIMULATION, Some(7))).collect();
+    let mut t = [0.0_f64; 3];
+    let mut y = vec![0.0_f64; outputs.len()];
+    let mut status = OK;
+    let runs = std::mem::replace(&mut bench.runs, 1);
+    for round in 0..runs.max(3) {
+        for j in 0..ORDERS.len() {
+            let i = if round % 2 == 0 { j } else { ORDERS.len() - 1 - j };
+            let (name, key) = ORDERS[i];
+            let c = insts[i].c;
+            let t = &mut t[i];
+            bench.measure(name, key, iters, |k| {
+                let force = 100.0 * ((k % 11) as f64 - 5.0);
+                let (set, step, get) = (api.set_real, api.do_step, api.get_real);
+                let (n, yp) = (outputs.len(), y.as_mut_ptr());
+                // SAFETY: live instance; arrays of the given lengths.
+                unsafe {
+                    status |= match i {
+                        0 => set(c, f_a.as_ptr(), 1, &force) | step(c, *t, h, 1) | get(c, outputs.as_ptr(), n, yp),
+                        1 => get(c, outputs.as_ptr(), n, yp) | set(c, f_a.as_ptr(), 1, &force) | step(c, *t, h, 1),
+                        _ => step(c, *t, h, 1) | set(c, f_a.as_ptr(), 1, &force) | get(c, outputs.as_ptr(), n, yp),
+                    };
+                }
+                *t += h;
+                black_box(&y);
+            });
+        }
+    }
+    bench.runs = runs;
+    assert_eq!(status, OK, "read-after-set: a call failed");
+    assert!(y.iter().all(|v| v.is_finite()), "outputs not finite: {y:?}");
 }
 
 /// A road case: name, key, Integer and Boolean (set true) start values.
@@ -781,6 +830,14 @@ fn print_table(cases: &[Case]) {
             new / (pass + fixed)
         );
     }
+    println!(
+        "ISO B, read first (getReal, setReal, doStep) over the step line (setReal, doStep, getReal): {}",
+        ratio("iso_get_set_step", "iso_set_step_get")
+    );
+    println!(
+        "ISO B, read after set (doStep, setReal, getReal) over the step line: {}",
+        ratio("iso_step_set_get", "iso_set_step_get")
+    );
 }
 
 /// A flat JSON object of the medians (and the run times), for scripts/bench_fmpy.py.

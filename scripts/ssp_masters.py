@@ -288,7 +288,12 @@ def run_libcosim(ssp, h, t_end, signals, overrides=None):
         refs[name] = {v.name.decode(): v.reference for v in ex.slave_variables(info.index)}
     for key, value in (overrides or {}).items():
         el, var = key.split(".", 1)
-        ex.real_initial_value(index[el], refs[el][var], float(value))
+        if isinstance(value, bool):
+            ex.boolean_initial_value(index[el], refs[el][var], value)
+        elif isinstance(value, int):
+            ex.integer_initial_value(index[el], refs[el][var], value)
+        else:
+            ex.real_initial_value(index[el], refs[el][var], float(value))
     by_slave = {}
     for s in signals:
         el, var = s.split(".", 1)

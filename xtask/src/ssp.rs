@@ -491,12 +491,14 @@ fn write_system(system: &System, fmu_dir: &Path, out: &Path) -> Result<PathBuf> 
 /// `cargo xtask ssp`: builds the FMUs and writes every system to target/ssp/.
 pub(crate) fn ssp(ws: &Workspace) -> Result<()> {
     build_fmu(ws)?;
+    write_all(ws).map(|_| ())
+}
+
+/// Writes every system to target/ssp/ from the FMUs packaged already; the archives' paths.
+pub(crate) fn write_all(ws: &Workspace) -> Result<Vec<PathBuf>> {
     let fmu_dir = ws.target.join("fmu");
     let out = ws.target.join("ssp");
-    for system in systems() {
-        write_system(&system, &fmu_dir, &out)?;
-    }
-    Ok(())
+    systems().iter().map(|system| write_system(system, &fmu_dir, &out)).collect()
 }
 
 #[cfg(test)]
