@@ -710,20 +710,22 @@ fn road_cases(api: &Api, bench: &mut Bench, opt: &Options, new_hs: &[f64]) {
 /// Read-after-set on the ISO B road: the same calls per step (setReal(F_A),
 /// doStep(1 ms), getReal(all outputs)) in three orders, on one instance per
 /// order: the step line; the read first; the input set between the step and
-/// the read (outputs with direct feedthrough of F_A are stale when read). The
-/// orders run in rounds (one run each, order reversed every other round),
+/// the read (outputs with direct feedthrough of F_A are stale when read); and
+/// the step and read without the setReal, for what setting an input costs.
+/// The orders run in rounds (one run each, order reversed every other round),
 /// so that a slow phase of the machine hits them alike; medians of the rounds.
 fn read_after_set(api: &Api, bench: &mut Bench, iters: usize) {
     let f_a = [RealVar::F_A.vr()];
     let outputs = xml_outputs();
     let h = 1e-3;
-    const ORDERS: [(&str, &str); 3] = [
+    const ORDERS: [(&str, &str); 4] = [
         ("ISO B: setReal(F_A) + doStep(1 ms) + getReal(all outputs)", "iso_set_step_get"),
         ("ISO B: getReal(all outputs) + setReal(F_A) + doStep(1 ms)", "iso_get_set_step"),
         ("ISO B: doStep(1 ms) + setReal(F_A) + getReal(all outputs)", "iso_step_set_get"),
+        ("ISO B: doStep(1 ms) + getReal(all outputs), no setReal", "iso_step_get"),
     ];
     let insts: Vec<Instance<'_>> = ORDERS.iter().map(|_| instance(api, CO_SIMULATION, Some(7))).collect();
-    let mut t = [0.0_f64; 3];
+    let mut t = [0.0_f64; ORDERS.len()];
     let mut y = vec![0.0_f64; outputs.len()];
     let mut status = OK;
     let runs = std::mem::replace(&mut bench.runs, 1);
@@ -742,7 +744,8 @@ fn read_after_set(api: &Api, bench: &mut Bench, iters: usize) {
                     status |= match i {
                         0 => set(c, f_a.as_ptr(), 1, &force) | step(c, *t, h, 1) | get(c, outputs.as_ptr(), n, yp),
                         1 => get(c, outputs.as_ptr(), n, yp) | set(c, f_a.as_ptr(), 1, &force) | step(c, *t, h, 1),
-                        _ => step(c, *t, h, 1) | set(c, f_a.as_ptr(), 1, &force) | get(c, outputs.as_ptr(), n, yp),
+                        2 => step(c, *t, h, 1) | set(c, f_a.as_ptr(), 1, &force) | get(c, outputs.as_ptr(), n, yp),
+                        _ => step(c, *t, h, 1) | get(c, outputs.as_ptr(), n, yp),
                     };
                 }
                 *t += h;
@@ -838,6 +841,7 @@ fn print_table(cases: &[Case]) {
         "ISO B, read after set (doStep, setReal, getReal) over the step line: {}",
         ratio("iso_step_set_get", "iso_set_step_get")
     );
+    println!("ISO B, the step line over the same without setReal(F_A): {}", ratio("iso_set_step_get", "iso_step_get"));
 }
 
 /// A flat JSON object of the medians (and the run times), for scripts/bench_fmpy.py.
