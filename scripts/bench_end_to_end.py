@@ -14,8 +14,10 @@ Groups, each a flat-road twin and the cases on a road, the same calls and output
   `--set roadType=0`: its own timing of the study (sweep.json `timings_s.total`) and the process's.
 
 Every run is a fresh child process (imports are not timed); wall time is `perf_counter` around the
-run. The cases of a group run back to back in rounds, the order reversed every other round; the
-table gives the median of the rounds and its ratio to the flat twin's median.
+run, CPU time `process_time` (every thread of the process; the sweep: its own `thread_time` of the
+runs), which a shared machine disturbs less. The cases of a group run back to back in rounds, the
+order reversed every other round, after one untimed warm-up run; the table gives the medians of the
+rounds and their ratios to the flat twin's medians; the targets are judged on wall time.
 
 The FMU's share: after the plain rounds, one more run of every case on a copy of the FMU (or of the
 .ssp) whose binaries are benches/fmu_timer.c (a shim that forwards every FMI call to the real
@@ -152,14 +154,14 @@ def read_times(path):
 def run_fmpy(fmu, stop, start):
     from fmpy import simulate_fmu
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     r = simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=stop, output_interval=STEP, start_values=start)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     n = round(stop / STEP)
     assert len(r) == n + 1, (len(r), n)
     road = float(max(abs(r["y_road"])))
     assert (road == 0.0) == ("roadType" not in start), f"y_road peak {road} with start values {start}"
-    return {"wall_s": wall, "y_road_peak": road}
+    return {"wall_s": wall, "cpu_s": cpu, "y_road_peak": road}
 
 
 def run_ssp(ssp, stop, master, flat):
@@ -167,12 +169,12 @@ def run_ssp(ssp, stop, master, flat):
     import ssp_masters
 
     overrides = {f"{c}.roadType": 0 for c in CORNERS} if flat else {}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     r = ssp_masters.MASTERS[master](ssp, STEP, stop, SSP_SIGNALS, overrides)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     road = float(max(abs(r["FL.y_road"])))
     assert (road == 0.0) == flat, f"FL.y_road peak {road}, flat twin: {flat}"
-    return {"wall_s": wall, "y_road_peak": road}
+    return {"wall_s": wall, "cpu_s": cpu, "y_road_peak": road}
 
 
 def run_sweep(fmu, stop, flat, out_dir):
@@ -188,8 +190,10 @@ def run_sweep(fmu, stop, flat, out_dir):
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}")
     meta = json.loads((pathlib.Path(out_dir) / "sweep.json").read_text())
     assert meta["base"].get("roadType") == (0 if flat else 7), meta["base"]
-    # The study as sweep.py times it (extraction and runs), and the whole process.
-    return {"wall_s": meta["timings_s"]["total"], "process_s": wall, "runs": meta["runs"]}
+    # The study as sweep.py times it (extraction and runs; CPU: its thread's time in the runs),
+    # and the whole process.
+    t = meta["timings_s"]
+    return {"wall_s": t["total"], "cpu_s": t["cpu_runs"], "process_s": wall, "runs": meta["runs"]}
 
 
 def child(args):
@@ -226,19 +230,21 @@ def median(values):
 
 
 def summarize(results):
-    """Per case: median wall of the rounds and its ratio to the flat twin's (the group's first case)."""
+    """Per case: medians of the rounds' wall and CPU times and their ratios to the flat twin's
+    (the group's first case in CASES)."""
     twin = {}
     for group, case, _ in CASES:
         twin.setdefault(group, case)
-    flat = {group: median(walls) for group, case, walls, _ in results if twin.get(group) == case}
+    flat = {group: (median(w), median(c)) for group, case, w, c, _ in results if twin.get(group) == case}
     rows = []
-    for group, case, walls, share in results:
-        m = median(walls)
-        flat.setdefault(group, float("nan"))
+    for group, case, walls, cpus, share in results:
+        wall, cpu = median(walls), median(cpus)
+        flat_wall, flat_cpu = flat.get(group, (float("nan"), float("nan")))
         target = TARGETS.get((group, case))
         rows.append({
-            "group": group, "case": case, "walls_s": walls, "median_s": m, "ratio": m / flat[group],
-            "target": target, "met": None if target is None else m / flat[group] <= target, "share": share,
+            "group": group, "case": case, "walls_s": walls, "cpus_s": cpus, "median_s": wall, "ratio": wall / flat_wall,
+            "cpu_median_s": cpu, "cpu_ratio": cpu / flat_cpu, "target": target,
+            "met": None if target is None else wall / flat_wall <= target, "share": share,
         })  # fmt: skip
     return rows
 
@@ -264,16 +270,16 @@ def table(rows, info):
     lines = [f"end-to-end runs: {info['cpu']}, {info['cpus']} CPUs; commit {info['commit']}; "
              f"{info['rounds']} rounds, medians; ratio to the flat twin of the same invocation; simulated "
              f"{stops['fmpy']:g} s (fmpy), {stops['ssp']:g} s (SSP), {stops['sweep']:g} s per sweep point"]  # fmt: skip
-    lines.append(f"  {'group':<40} {'case':<22} {'median [s]':>10} {'× flat':>7} {'target':>8} "
-                 f"{'FMU share':>10} {'all FMUs':>9}  rounds [s]")  # fmt: skip
+    lines.append(f"  {'group':<34} {'case':<20} {'wall [s]':>8} {'× flat':>7} {'CPU [s]':>8} {'× flat':>7} "
+                 f"{'target':>9} {'FMU share':>9} {'all FMUs':>8}  wall of the rounds [s]")  # fmt: skip
     for r in rows:
         s = r["share"] or {}
         tgt = "" if r["target"] is None else f"≤ {r['target']:g} " + ("ok" if r["met"] else "NO")
         q = f"{100 * s['quartercar']:.1f} %" if "quartercar" in s else "-"
         a = f"{100 * s['all_fmus']:.1f} %" if "all_fmus" in s else "-"
         walls = ", ".join(f"{w:.3f}" for w in r["walls_s"])
-        lines.append(f"  {r['group']:<40} {r['case']:<22} {r['median_s']:>10.3f} {r['ratio']:>7.2f} {tgt:>8} "
-                     f"{q:>10} {a:>9}  {walls}")  # fmt: skip
+        lines.append(f"  {r['group']:<34} {r['case']:<20} {r['median_s']:>8.3f} {r['ratio']:>7.2f} "
+                     f"{r['cpu_median_s']:>8.3f} {r['cpu_ratio']:>7.2f} {tgt:>9} {q:>9} {a:>8}  {walls}")  # fmt: skip
     return "\n".join(lines)
 
 
@@ -324,6 +330,7 @@ def main():
                 return s
 
             walls = {case: [] for case, _ in cases}
+            cpus = {case: [] for case, _ in cases}
             errors = {}
             # Warm-up (not counted): the first run of a group finds cold caches.
             first = cases[0][1]
@@ -343,7 +350,9 @@ def main():
                         print(f"{group} / {case}: FAILED\n{e}", flush=True)
                         continue
                     walls[case].append(out["wall_s"])
-                    print(f"  {group} / {case}: round {rnd + 1}: {out['wall_s']:.3f} s", flush=True)
+                    cpus[case].append(out["cpu_s"])
+                    print(f"  {group} / {case}: round {rnd + 1}: {out['wall_s']:.3f} s wall, {out['cpu_s']:.3f} s CPU",
+                          flush=True)  # fmt: skip
             shares = {}
             if args.shim:
                 for i, (case, spec) in enumerate(cases if rounds % 2 == 0 else cases[::-1]):
@@ -358,7 +367,7 @@ def main():
                 if case in errors:
                     print(f"{group} / {case}: not measured: {errors[case].splitlines()[-1]}")
                     continue
-                results.append((group, case, walls[case], shares.get(case)))
+                results.append((group, case, walls[case], cpus[case], shares.get(case)))
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
