@@ -56,15 +56,15 @@ CASES = [
     ("FullVehicle.ssp, fmpy, 1 ms", "ISO B corners", {"kind": "ssp", "master": "fmpy", "flat": False}),
     ("FullVehicle.ssp, libcosim, 1 ms", "flat corners", {"kind": "ssp", "master": "libcosim", "flat": True}),
     ("FullVehicle.ssp, libcosim, 1 ms", "ISO B corners", {"kind": "ssp", "master": "libcosim", "flat": False}),
-    ("default sweep (sweep.py --sequential)", "--set roadType=0", {"kind": "sweep", "flat": True}),
-    ("default sweep (sweep.py --sequential)", "default (ISO B)", {"kind": "sweep", "flat": False}),
+    ("sweep.py --sequential (default)", "--set roadType=0", {"kind": "sweep", "flat": True}),
+    ("sweep.py --sequential (default)", "default (ISO B)", {"kind": "sweep", "flat": False}),
 ]
 
 # Targets of issue 24 (a case's median over its flat twin's).
 TARGETS = {
     ("fmpy simulate_fmu, car, 1 ms", "ISO B + tireLiftOff"): 1.3,
     ("FullVehicle.ssp, libcosim, 1 ms", "ISO B corners"): 1.5,
-    ("default sweep (sweep.py --sequential)", "default (ISO B)"): 2.0,
+    ("sweep.py --sequential (default)", "default (ISO B)"): 2.0,
 }
 
 
@@ -262,6 +262,7 @@ def share_of(per_lib, wall):
         "calls": {k: v["calls"] for k, v in per_lib.items()},
         "raw_inside_s": {k: v["ns"] * 1e-9 for k, v in per_lib.items()},
         "timer_s": {k: v["timer_ns"] * 1e-9 for k, v in per_lib.items()},
+        "per_function_s": {k: {f: [n, ns * 1e-9] for f, (n, ns) in v["per_function"].items()} for k, v in per_lib.items()},
     }
 
 
