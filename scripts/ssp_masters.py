@@ -269,6 +269,16 @@ def run_fmpy(ssp, h, t_end, signals, overrides=None):
     return out
 
 
+def _initial_value(ex, slave, ref, value):
+    """A libcosim start value of the variable's type (bool, int, else Real)."""
+    if isinstance(value, bool):
+        ex.boolean_initial_value(slave, ref, value)
+    elif isinstance(value, int):
+        ex.integer_initial_value(slave, ref, value)
+    else:
+        ex.real_initial_value(slave, ref, float(value))
+
+
 def run_libcosim(ssp, h, t_end, signals, overrides=None):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -288,12 +298,7 @@ def run_libcosim(ssp, h, t_end, signals, overrides=None):
         refs[name] = {v.name.decode(): v.reference for v in ex.slave_variables(info.index)}
     for key, value in (overrides or {}).items():
         el, var = key.split(".", 1)
-        if isinstance(value, bool):
-            ex.boolean_initial_value(index[el], refs[el][var], value)
-        elif isinstance(value, int):
-            ex.integer_initial_value(index[el], refs[el][var], value)
-        else:
-            ex.real_initial_value(index[el], refs[el][var], float(value))
+        _initial_value(ex, index[el], refs[el][var], value)
     by_slave = {}
     for s in signals:
         el, var = s.split(".", 1)
@@ -650,12 +655,7 @@ def run_libcosim_ecco(ssp, t_end, signals, params=None):
             refs[name] = {v.name.decode(): v.reference for v in ex.slave_variables(index[name])}
         for name, _, values in components:
             for k, v in values.items():
-                if isinstance(v, bool):
-                    ex.boolean_initial_value(index[name], refs[name][k], v)
-                elif isinstance(v, int):
-                    ex.integer_initial_value(index[name], refs[name][k], v)
-                else:
-                    ex.real_initial_value(index[name], refs[name][k], float(v))
+                _initial_value(ex, index[name], refs[name][k], v)
         from lxml import etree
 
         with zipfile.ZipFile(ssp) as z:
