@@ -20,14 +20,14 @@
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 #include <time.h>
 
 typedef void *P;
 typedef unsigned int VR;
 
-/* The FMI 2.0 functions that return a pointer (NULL when missing) and the one
- * that returns nothing: return type, name, parameters, arguments. */
+/* The FMI 2.0 functions that return a pointer (NULL when the real library lacks
+ * one): return type, name, parameters, arguments. fmi2FreeInstance, the one that
+ * returns nothing, is written out below. */
 #define FMI2_POINTER_FUNCTIONS(X)                                                                   \
     X(const char *, fmi2GetTypesPlatform, (void), ())                                                \
     X(const char *, fmi2GetVersion, (void), ())                                                      \
@@ -37,7 +37,7 @@ typedef unsigned int VR;
 #define FMI2_STATUS_FUNCTIONS(X)                                                                    \
     X(int, fmi2SetDebugLogging, (P c, int on, size_t n, const char *const *cat), (c, on, n, cat))    \
     X(int, fmi2SetupExperiment, (P c, int tol_on, double tol, double start, int stop_on, double stop), \
-      (c, tol_on, tol, start, stop_on, stop))                                                             \
+      (c, tol_on, tol, start, stop_on, stop))                                                        \
     X(int, fmi2EnterInitializationMode, (P c), (c))                                                  \
     X(int, fmi2ExitInitializationMode, (P c), (c))                                                   \
     X(int, fmi2Terminate, (P c), (c))                                                                \
@@ -161,9 +161,9 @@ static void count(int i, unsigned long long t0) {
             missing(I_##name);                                                                 \
             return fallback;                                                                   \
         }                                                                                      \
-        unsigned long long began = now();                                                       \
+        unsigned long long began = now();                                                      \
         ret r = f args;                                                                        \
-        count(I_##name, began);                                                                 \
+        count(I_##name, began);                                                                \
         return r;                                                                              \
     }
 #define FORWARD_POINTER(ret, name, params, args) FORWARD(ret, name, params, args, NULL)
