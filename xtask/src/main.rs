@@ -60,7 +60,8 @@ commands:
   ssp    build the FMUs and write the SSP 1.0 systems to target/ssp (ActiveSuspension, ActiveSuspensionFMI3,
          HalfCarHeave, FullVehicle, FullVehicleFMI3, ActiveFullVehicle, FullVehicleBump)
   sweep  parameter study on Dask, results and carpet plot in target/sweep ([--scheduler ADDRESS] [--grid NAME=SPEC ...]; --help)
-  bench  C-ABI benchmark of the release .so and fmpy end-to-end timing ([--quick] [--baseline OLD.so]; not part of test)
+  bench  benchmarks, not part of test: the C-ABI harness, the road master, the end-to-end runs against their flat
+         twins, fmpy's FMU share ([--quick] [--baseline OLD.so] [--only c-abi,road-master,end-to-end,fmpy])
   help   show this message";
 
 /// Errors are messages for the developer; `main` prints them and exits non-zero.
