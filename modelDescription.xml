@@ -154,11 +154,12 @@
   </ModelVariables>
 
   <ModelStructure>
-    <!-- Knowns: inputs y_S (9), F_A (10), y_B (43), v_B (44); states y_A (11), y_R (12),
-         v_A (13), v_R (14). Coefficients are 1 (constant), depend on tunable parameters
-         (tunable), or also change when the tyre lifts off or a bump stop engages (discrete);
-         der(y_A) = v_A unless bodyFixed (fixed). With bodyExternal the body states are the
-         inputs y_B, v_B, so whatever depends on y_A, v_A depends on them (fixed: only then). -->
+    <!-- Outputs and Derivatives are written by `cargo xtask model-structure` from the
+         physics (the rows of A, B, C, D in every contact mode and parameter setting,
+         xtask/src/model_structure.rs), and `cargo xtask fmu` refuses them stale: edit the
+         model, then run it. Knowns: inputs y_S (9), F_A (10), y_B (43), v_B (44); states
+         y_A (11), y_R (12), v_A (13), v_R (14); with bodyExternal the body states follow
+         y_B, v_B, so a dependency on them is one on those inputs. -->
     <Outputs>
       <Unknown index="11" dependencies="11 43" dependenciesKind="fixed fixed"/>
       <Unknown index="12" dependencies="12" dependenciesKind="constant"/>
@@ -170,7 +171,7 @@
       <Unknown index="18" dependencies="9 12" dependenciesKind="constant constant"/>
       <Unknown index="19" dependencies="9 12 14" dependenciesKind="discrete discrete discrete"/>
       <Unknown index="36" dependencies="9" dependenciesKind="constant"/>
-      <Unknown index="37" dependencies="9 11 12 13 14 43 44" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="37" dependencies="9 12 14" dependenciesKind="dependent dependent dependent"/>
       <Unknown index="38" dependencies=""/>
       <Unknown index="39" dependencies=""/>
       <Unknown index="40" dependencies=""/>

@@ -4,6 +4,9 @@
 //!   [`platforms::PLATFORMS`] (`--native`: the host's only) and package
 //!   every FMU of `fmus.toml` as `target/fmu/<name>.fmu` (and the FMI 3.0
 //!   FMUs in `target/fmu/fmi3/`).
+//! * `model-structure` — write the ModelStructure `Outputs` and `Derivatives`
+//!   of `modelDescription.xml` from the physics; `fmu` refuses an XML whose
+//!   lists differ from them.
 //! * `add-binary` — put a binary built elsewhere (macOS) into an existing FMU.
 //! * `demo` — build the FMU, set up `.venv`, and run `scripts/demo.py`, which
 //!   simulates a few cases with FMPy and writes CSVs and plots to `target/demo/`.
@@ -26,6 +29,7 @@ mod bench;
 mod cross_check;
 mod docs;
 mod fmi3_xml;
+mod model_structure;
 mod platforms;
 mod ssp;
 mod sweep;
@@ -51,6 +55,7 @@ usage: cargo xtask <command>
 commands:
   fmu    build the release libraries (linux64, win64, aarch64-linux) and write the FMUs of fmus.toml
          to target/fmu/*.fmu and target/fmu/fmi3/*.fmu ([--native]: linux64 only)
+  model-structure  write the ModelStructure Outputs and Derivatives of modelDescription.xml from the physics
   add-binary  put a binary into an existing FMU: --fmu FMU --platform PLATFORM --lib LIBRARY [--out FMU]
   demo   build the FMU, set up .venv, run scripts/demo.py (output in target/demo)
   test   fmt check, clippy, FMU, cargo test, emulated platforms, Python tests (what CI runs;
@@ -74,6 +79,7 @@ fn main() -> ExitCode {
             Workspace::locate().and_then(|ws| build_fmu_for(&ws, &platforms::selected(true)).map(|_| ()))
         }
         ["add-binary", rest @ ..] => platforms::add_binary_command(rest),
+        ["model-structure"] => Workspace::locate().and_then(|ws| model_structure::command(&ws.model_description())),
         ["demo"] => Workspace::locate().and_then(|ws| demo(&ws)),
         ["test"] => Workspace::locate().and_then(|ws| test(&ws, None)),
         ["test", "--only", step] => Workspace::locate().and_then(|ws| test(&ws, Some(step))),
@@ -135,6 +141,11 @@ impl Workspace {
     /// The release build of a package's cdylib, as cargo names it on Linux.
     fn release_library_of(&self, crate_name: &str) -> PathBuf {
         self.target.join("release").join(format!("lib{}.so", crate_name.replace('-', "_")))
+    }
+
+    /// QuarterCar's modelDescription.xml.
+    fn model_description(&self) -> PathBuf {
+        self.root.join("modelDescription.xml")
     }
 
     /// The packaged FMU.
@@ -231,6 +242,8 @@ fn build_fmu(ws: &Workspace) -> Result<PathBuf> {
 
 /// [`build_fmu`] for the given platforms.
 fn build_fmu_for(ws: &Workspace, targets: &[&platforms::Platform]) -> Result<PathBuf> {
+    let xml = read(&ws.model_description())?;
+    model_structure::check(&String::from_utf8_lossy(&xml))?;
     let mut build = cargo();
     build.args(["build", "--release"]);
     for spec in ws.fmus.packaged() {
