@@ -4,9 +4,9 @@
 //!   [`platforms::PLATFORMS`] (`--native`: the host's only) and package
 //!   every FMU of `fmus.toml` as `target/fmu/<name>.fmu` (and the FMI 3.0
 //!   FMUs in `target/fmu/fmi3/`).
-//! * `model-structure` — write the ModelStructure `Outputs` and `Derivatives`
-//!   of `modelDescription.xml` from the physics; `fmu` refuses an XML whose
-//!   lists differ from them.
+//! * `model-structure` — write the ModelStructure (`Outputs`, `Derivatives`,
+//!   `InitialUnknowns`) of `modelDescription.xml` from the physics; `fmu`
+//!   refuses an XML whose lists differ from them.
 //! * `add-binary` — put a binary built elsewhere (macOS) into an existing FMU.
 //! * `demo` — build the FMU, set up `.venv`, and run `scripts/demo.py`, which
 //!   simulates a few cases with FMPy and writes CSVs and plots to `target/demo/`.
@@ -55,7 +55,7 @@ usage: cargo xtask <command>
 commands:
   fmu    build the release libraries (linux64, win64, aarch64-linux) and write the FMUs of fmus.toml
          to target/fmu/*.fmu and target/fmu/fmi3/*.fmu ([--native]: linux64 only)
-  model-structure  write the ModelStructure Outputs and Derivatives of modelDescription.xml from the physics
+  model-structure  write the ModelStructure of modelDescription.xml from the physics (fmu refuses it stale)
   add-binary  put a binary into an existing FMU: --fmu FMU --platform PLATFORM --lib LIBRARY [--out FMU]
   demo   build the FMU, set up .venv, run scripts/demo.py (output in target/demo)
   test   fmt check, clippy, FMU, cargo test, emulated platforms, Python tests (what CI runs;

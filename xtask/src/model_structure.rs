@@ -1,7 +1,7 @@
-//! `cargo xtask model-structure`: the ModelStructure `Outputs` and
-//! `Derivatives` of QuarterCar's `modelDescription.xml` derived from the
-//! physics, and the check (run when the FMUs are packaged) that the XML
-//! holds exactly them.
+//! `cargo xtask model-structure`: the ModelStructure `Outputs`,
+//! `Derivatives` and `InitialUnknowns` of QuarterCar's `modelDescription.xml`
+//! derived from the physics, and the check (run when the FMUs are packaged)
+//! that the XML holds exactly them.
 //!
 //! An output that is a row of the state-space model (`physics::model::out`)
 //! depends on the knowns whose entries in its rows of C and D are non-zero;
@@ -23,6 +23,14 @@
 //! functions that toggle it, `Simulator::guards`; kind `dependent`, as a
 //! Boolean has no coefficient) and the ride metrics (integrals over the
 //! past: no instantaneous dependency).
+//!
+//! `InitialUnknowns`: each output and state derivative at initialization
+//! (see [`initial_values`]) depends on the inputs and parameters whose
+//! change moves it at some setting. The parameters that are no physics
+//! parameter shape the built-in road, which acts through the road input's
+//! value and slope. The binding's own perturbation test
+//! (`initial_unknowns_depend_on_exactly_the_declared_knowns`) checks the
+//! result against the FMU's values.
 
 use super::Result;
 use super::fmi3_xml::{self, Element};
@@ -80,11 +88,13 @@ struct Unknown {
     deps: Vec<(usize, &'static str)>,
 }
 
-/// The derived `Outputs` and `Derivatives`.
+/// The derived `Outputs`, `Derivatives` and `InitialUnknowns` (whose
+/// dependencies have no kinds: "").
 #[derive(Debug, PartialEq)]
 struct Structure {
     outputs: Vec<Unknown>,
     derivatives: Vec<Unknown>,
+    initial: Vec<Unknown>,
 }
 
 fn variables(root: &Element) -> Result<Vec<Var>> {
@@ -306,7 +316,8 @@ fn derive(root: &Element) -> Result<Structure> {
             }
         }
     }
-    let mut structure = Structure { outputs: Vec::new(), derivatives: Vec::new() };
+    let initial = initial_unknowns(&vars, &unknowns, &input_index)?;
+    let mut structure = Structure { outputs: Vec::new(), derivatives: Vec::new(), initial };
     for ((is_output, index, source), per_known) in unknowns.into_iter().zip(values) {
         let deps: Vec<(usize, &'static str)> = per_known
             .iter()
@@ -319,12 +330,122 @@ fn derive(root: &Element) -> Result<Structure> {
     Ok(structure)
 }
 
+/// A known in Initialization Mode.
+#[derive(Clone, Copy)]
+enum Known {
+    Input(usize),
+    Param(Param),
+    Flag(Flag),
+    /// A parameter of the built-in road profile: it acts through the road
+    /// input's value and slope.
+    Road,
+}
+
+/// The unknowns' values at initialization: the states at equilibrium (0),
+/// an external body's at its inputs, in the linear mode (the contact mode
+/// is chosen when initialization ends), `u` the road input with the profile.
+fn initial_values(p: &Parameters, u: &Input, du: &Input, sources: &[Source]) -> Vec<f64> {
+    let ss = StateSpace::for_mode(p, Mode::LINEAR);
+    let mut x = State::zeros();
+    for (i, followed) in followed_inputs(&ss).iter().enumerate() {
+        if let Some(j) = followed {
+            x[i] = u[*j];
+        }
+    }
+    let (y, dx) = (ss.output(&x, u, du), ss.derivative(&x, u, du));
+    sources
+        .iter()
+        .map(|s| match s {
+            Source::Row(i) => y[*i],
+            Source::Derivative(i) => dx[*i],
+            Source::Other(Other::Road) => u[inp::Y_S],
+            // No contact switch and no history yet.
+            Source::Other(Other::Contact | Other::History) => 0.0,
+        })
+        .collect()
+}
+
+/// `InitialUnknowns`: the outputs and state derivatives, each depending on
+/// the inputs and parameters whose change moves its initial value at some
+/// setting of [`settings`] (a generic point: every input and the road
+/// slope non-zero).
+fn initial_unknowns(
+    vars: &[Var],
+    unknowns: &[(bool, usize, Source)],
+    input_index: &[usize; NU],
+) -> Result<Vec<Unknown>> {
+    let mut knowns = Vec::new();
+    for (i, v) in vars.iter().enumerate() {
+        let known = match v.causality.as_str() {
+            "input" => match input_index.iter().position(|&k| k == i + 1) {
+                Some(j) => Known::Input(j),
+                None => return Err(format!("input '{}' is no input of the physics (physics::model::inp)", v.name)),
+            },
+            "parameter" => match (Param::named(&v.name), Flag::named(&v.name)) {
+                (Some(p), _) => Known::Param(p),
+                (_, Some(f)) => Known::Flag(f),
+                _ => Known::Road,
+            },
+            _ => continue,
+        };
+        knowns.push((i + 1, known));
+    }
+    let mut sorted: Vec<(usize, Source)> = unknowns.iter().map(|(_, i, s)| (*i, *s)).collect();
+    sorted.sort_by_key(|u| u.0);
+    let sources: Vec<Source> = sorted.iter().map(|u| u.1).collect();
+    let mut deps: Vec<Vec<(usize, &'static str)>> = vec![Vec::new(); sorted.len()];
+    let u = Input::new(0.004, 120.0, 0.007, -0.05);
+    let du = Input::new(0.3, 0.0, 0.0, 0.0);
+    for setting in settings(vars)? {
+        let p = setting.p;
+        let base = initial_values(&p, &u, &du, &sources);
+        for &(index, known) in &knowns {
+            let moved: Vec<Vec<f64>> = match known {
+                Known::Input(j) => {
+                    let mut v = u;
+                    v[j] *= 1.1;
+                    vec![initial_values(&p, &v, &du, &sources)]
+                }
+                Known::Param(param) => {
+                    let mut q = p;
+                    q.set(param, p.get(param) * 1.1).map_err(|e| e.to_string())?;
+                    vec![initial_values(&q, &u, &du, &sources)]
+                }
+                Known::Flag(flag) => {
+                    let mut q = p;
+                    q.set_flag(flag, !p.flag(flag));
+                    vec![initial_values(&q, &u, &du, &sources)]
+                }
+                Known::Road => {
+                    let (mut v, mut dv) = (u, du);
+                    v[inp::Y_S] += 0.013;
+                    dv[inp::Y_S] += 0.013;
+                    vec![initial_values(&p, &v, &du, &sources), initial_values(&p, &u, &dv, &sources)]
+                }
+            };
+            for (k, list) in deps.iter_mut().enumerate() {
+                if moved.iter().any(|m| m[k] != base[k]) && !list.iter().any(|d| d.0 == index) {
+                    list.push((index, ""));
+                }
+            }
+        }
+    }
+    Ok(sorted
+        .into_iter()
+        .zip(deps)
+        .map(|((index, _), mut deps)| {
+            deps.sort_unstable();
+            Unknown { index, deps }
+        })
+        .collect())
+}
+
 /// The `<Unknown .../>` element of one unknown.
 fn element(u: &Unknown) -> String {
     let deps: Vec<String> = u.deps.iter().map(|d| d.0.to_string()).collect();
     let kinds: Vec<&str> = u.deps.iter().map(|d| d.1).collect();
-    if deps.is_empty() {
-        format!("<Unknown index=\"{}\" dependencies=\"\"/>", u.index)
+    if deps.is_empty() || kinds.iter().all(|k| k.is_empty()) {
+        format!("<Unknown index=\"{}\" dependencies=\"{}\"/>", u.index, deps.join(" "))
     } else {
         format!(
             "<Unknown index=\"{}\" dependencies=\"{}\" dependenciesKind=\"{}\"/>",
@@ -355,7 +476,7 @@ fn replace_section(text: &str, section: &str, unknowns: &[Unknown]) -> Result<St
     Ok(out)
 }
 
-/// `xml` with its `Outputs` and `Derivatives` as the physics gives them.
+/// `xml` with its `Outputs`, `Derivatives` and `InitialUnknowns` as the physics gives them.
 fn rewrite(xml: &str, structure: &Structure) -> Result<String> {
     let text = replace_section(xml, "Outputs", &structure.outputs)?;
     if structure.derivatives.is_empty() {
@@ -392,22 +513,32 @@ fn compare(xml: &str) -> Result<(String, Vec<String>)> {
         if list.is_empty() { "none".to_owned() } else { list.join(" ") }
     };
     let mut differences = Vec::new();
-    for (section, what, list) in
-        [("Outputs", "output", &structure.outputs), ("Derivatives", "derivative", &structure.derivatives)]
-    {
+    let sections = [
+        ("Outputs", "output", &structure.outputs),
+        ("Derivatives", "derivative", &structure.derivatives),
+        ("InitialUnknowns", "initial unknown", &structure.initial),
+    ];
+    let in_parens = |k: &str| if k.is_empty() { String::new() } else { format!(" ({k})") };
+    for (section, what, list) in sections {
         let mut declared = declared(&root, section);
         for u in list {
             let deps = u.deps.iter().map(|d| d.0.to_string()).collect::<Vec<_>>().join(" ");
-            let kinds = u.deps.iter().map(|d| d.1).collect::<Vec<_>>().join(" ");
+            let kinds = u.deps.iter().map(|d| d.1).filter(|k| !k.is_empty()).collect::<Vec<_>>().join(" ");
             let name = &names[u.index - 1];
             match declared.remove(&u.index) {
                 Some((d, k)) if d == deps && k == kinds => {}
                 Some((d, k)) => differences.push(format!(
-                    "{what} {name}: declared {} ({k}), derived {} ({kinds})",
+                    "{what} {name}: declared {}{}, derived {}{}",
                     named(&d),
-                    named(&deps)
+                    in_parens(&k),
+                    named(&deps),
+                    in_parens(&kinds)
                 )),
-                None => differences.push(format!("{what} {name}: not declared, derived {} ({kinds})", named(&deps))),
+                None => differences.push(format!(
+                    "{what} {name}: not declared, derived {}{}",
+                    named(&deps),
+                    in_parens(&kinds)
+                )),
             }
         }
         for index in declared.keys() {
@@ -417,13 +548,12 @@ fn compare(xml: &str) -> Result<(String, Vec<String>)> {
     }
     let rewritten = rewrite(xml, &structure)?;
     if differences.is_empty() && rewritten != xml {
-        differences.push(format!("{} and {} are not in the generated layout", "Outputs", "Derivatives"));
+        differences.push("the lists are not in the generated layout".to_owned());
     }
     Ok((rewritten, differences))
 }
 
-/// Fails with the differences if the XML's `Outputs` or `Derivatives` are
-/// not those the physics gives.
+/// Fails with the differences if the XML's lists are not those the physics gives.
 pub fn check(xml: &str) -> Result<()> {
     let (_, differences) = compare(xml)?;
     if differences.is_empty() {
@@ -448,7 +578,7 @@ pub fn command(path: &std::path::Path) -> Result<()> {
         eprintln!("xtask: {d}");
     }
     super::write_file(path, &rewritten)?;
-    eprintln!("xtask: rewrote the Outputs and Derivatives of {}", path.display());
+    eprintln!("xtask: rewrote the ModelStructure of {}", path.display());
     Ok(())
 }
 
@@ -478,6 +608,20 @@ mod tests {
         assert!(err.ends_with(&format!("run `{COMMAND}`")), "{err}");
         let (rewritten, _) = compare(&stale).unwrap();
         assert!(rewritten == XML, "the rewritten XML is not the checked-in one");
+    }
+
+    #[test]
+    fn a_stale_initial_unknown_is_named() {
+        let stale = XML.replace(
+            r#"<Unknown index="15" dependencies="1 8 10 42"/>"#,
+            r#"<Unknown index="15" dependencies="1 10 42"/>"#,
+        );
+        assert_ne!(stale, XML);
+        let err = check(&stale).unwrap_err();
+        assert!(
+            err.contains("initial unknown a_A: declared m_A F_A bodyExternal, derived m_A bodyFixed F_A bodyExternal"),
+            "{err}"
+        );
     }
 
     #[test]
