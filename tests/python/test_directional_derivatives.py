@@ -436,8 +436,8 @@ def test_contact_dependencies(make_model, model_description):
     """`contact` is a Boolean: only kind 'dependent' applies (a Boolean has no
     linear coefficient). It switches when event indicator 0 crosses zero, so
     it depends on whatever that switching function depends on: measured here
-    by perturbing each known in both contact states. The declared list must
-    cover these (it may be wider: FMI lets a declared dependency be inactive)."""
+    by perturbing each known in both contact states. The declared list is
+    exactly these."""
     (u,) = [u for u in model_description.outputs if u.variable.name == "contact"]
     assert set(u.dependenciesKind) == {"dependent"}
     declared_set = {v.valueReference for v in u.dependencies}
@@ -465,4 +465,4 @@ def test_contact_dependencies(make_model, model_description):
             measured.add(VR["y_S"])
     # the tyre-contact switching function involves the wheel and the road only
     assert measured == {VR["y_S"], VR["y_R"], VR["v_R"]}, sorted(name_of(k) for k in measured)
-    assert measured <= declared_set, sorted(name_of(k) for k in measured - declared_set)
+    assert measured == declared_set, sorted(name_of(k) for k in measured ^ declared_set)

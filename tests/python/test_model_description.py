@@ -26,7 +26,7 @@ def test_fmu_contains_linux64_binary(fmu_path):
     assert "linux64" in fmpy.supported_platforms(fmu_path)
 
 
-def test_model_structure_outputs_are_exactly_the_sixteen_outputs(model_description):
+def test_model_structure_outputs_are_exactly_the_outputs(model_description):
     md = model_description
     assert md.fmiVersion == "2.0"
     # One binary serves both interfaces.
@@ -34,7 +34,6 @@ def test_model_structure_outputs_are_exactly_the_sixteen_outputs(model_descripti
     assert md.coSimulation.modelIdentifier == md.modelExchange.modelIdentifier == "QuarterCar"
     assert md.coSimulation.canHandleVariableCommunicationStepSize is True
     # the nine linear outputs, then y_road, contact, the four metrics, F_B and wheelLoad
-    assert len(ALL_OUTPUTS) == 17
     assert [u.variable.name for u in md.outputs] == ALL_OUTPUTS
     assert sorted(v.name for v in md.modelVariables if v.causality == "output") == sorted(ALL_OUTPUTS)
     # every output is an initial unknown as well, and so is every state
