@@ -478,12 +478,11 @@ fn replace_section(text: &str, section: &str, unknowns: &[Unknown]) -> Result<St
 
 /// `xml` with its `Outputs`, `Derivatives` and `InitialUnknowns` as the physics gives them.
 fn rewrite(xml: &str, structure: &Structure) -> Result<String> {
-    let text = replace_section(xml, "Outputs", &structure.outputs)?;
-    if structure.derivatives.is_empty() {
-        Ok(text)
-    } else {
-        replace_section(&text, "Derivatives", &structure.derivatives)
+    let mut text = replace_section(xml, "Outputs", &structure.outputs)?;
+    if !structure.derivatives.is_empty() {
+        text = replace_section(&text, "Derivatives", &structure.derivatives)?;
     }
+    replace_section(&text, "InitialUnknowns", &structure.initial)
 }
 
 /// What the XML declares for each unknown of a list: index → (dependencies, kinds) as written.
@@ -622,6 +621,8 @@ mod tests {
             err.contains("initial unknown a_A: declared m_A F_A bodyExternal, derived m_A bodyFixed F_A bodyExternal"),
             "{err}"
         );
+        let (rewritten, _) = compare(&stale).unwrap();
+        assert!(rewritten == XML, "the rewritten XML is not the checked-in one");
     }
 
     #[test]
