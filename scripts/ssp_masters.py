@@ -23,7 +23,7 @@ k = 1..N where the master records nothing at t = 0):
 
 The reference (`Monolithic`) is the closed loop F_A = -c_sky*v_A solved in
 one continuous model, exactly: the ISO road is re-implemented here from
-src/physics/road.rs (a sum of 360 sinusoids, SplitMix64 phases), each
+physics/src/road.rs (a sum of 360 sinusoids, SplitMix64 phases), each
 sinusoid contributes its particular solution and the homogeneous part is
 propagated with expm. Only numpy/scipy; nothing is taken from the FMUs.
 
@@ -69,7 +69,7 @@ def car_params(**overrides):
 
 
 # ---------------------------------------------------------------------------
-# ISO 8608 road, exactly as src/physics/road.rs builds it
+# ISO 8608 road, exactly as physics/src/road.rs builds it
 
 ISO_BAND = (0.011 / math.sqrt(2.0), 2.83 * math.sqrt(2.0))
 ISO_COMPONENTS = 360

@@ -1,7 +1,7 @@
 """Ride-quality metrics: rmsBodyAcceleration, a_w (ISO 2631-1 Wk), rmsSuspensionTravel,
 rmsDynamicTireLoad.
 
-Definitions (modelDescription.xml, src/physics/metrics.rs): the signals are
+Definitions (modelDescription.xml, physics/src/metrics.rs): the signals are
 sampled at the communication points since initialization; the RMS values use
 the trapezoidal rule over those samples, sqrt(1/T sum h/2 (s_k^2 + s_k+1^2));
 a_w is the same RMS of a_A filtered by Wk, the filter driven by a_A linearly

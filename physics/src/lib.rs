@@ -1,5 +1,9 @@
-//! The physics core: parameters, the linear state-space model, the exact
-//! (matrix-exponential) solver and linear-system analysis. No `unsafe`, no FFI.
+//! The quarter-car physics: parameters, the linear state-space model, the
+//! exact (matrix-exponential) solver, the roads, the simulator that walks a
+//! communication step through sub-steps and events, the ride metrics and
+//! linear-system analysis. Plain Rust: no `unsafe`, no FFI, nothing generated.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod analysis;
 pub mod metrics;

@@ -973,7 +973,7 @@ mod tests {
         eprintln!("2×2 blocks against the augmented expm: worst {worst:e}");
     }
 
-    use crate::physics::model::Mode;
+    use crate::model::Mode;
 
     fn augmented(a: &M4, h: f64) -> StepMatrices {
         augmented_matrices(a, h)
@@ -1031,7 +1031,7 @@ mod tests {
 
     #[test]
     fn a_refused_splitting_falls_back_to_the_expm_and_is_counted() {
-        use crate::physics::solver::{Discretization, Solver, expm_fallbacks};
+        use crate::solver::{Discretization, Solver, expm_fallbacks};
         let ss = StateSpace::new(&CLOSE_REAL_PAIRS);
         assert!(Spectral::new(&ss).is_none(), "the splitting of meeting real eigenvalues is refused");
         let mut solver = Solver::for_model(ss);
@@ -1052,7 +1052,7 @@ mod tests {
 
     #[test]
     fn a_discretization_is_a_function_of_the_model_and_h_alone() {
-        use crate::physics::solver::Solver;
+        use crate::solver::Solver;
         // Cached or not, after any other step sizes: the same bits (a restored
         // FMU state then steps bit-identically whatever the instance did before).
         let p = Parameters::default();

@@ -679,8 +679,8 @@ fn cubic_minimum((g0, r0): (f64, f64), (g1, r1): (f64, f64), d: f64) -> (f64, f6
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::phasor::MAX_CHAIN;
-    use crate::physics::road::{RoadParams, RoadType};
+    use crate::phasor::MAX_CHAIN;
+    use crate::road::{RoadParams, RoadType};
 
     fn bump(lift_off: bool) -> (Parameters, Road) {
         let p = Parameters { tire_lift_off: lift_off, ..Parameters::default() };
@@ -828,7 +828,7 @@ mod tests {
             sim.step(&mut x, &mut m, &Input::zeros(), &Input::zeros(), t, 5e-4).unwrap();
             t = (k + 1) as f64 * 5e-4;
             let y = sim.output(m, &x, &Input::zeros(), &Input::zeros(), 0.0, t);
-            min_total = min_total.min(p.static_tire_load() + y[crate::physics::model::out::TIRE_FORCE]);
+            min_total = min_total.min(p.static_tire_load() + y[crate::model::out::TIRE_FORCE]);
         }
         assert!(min_total >= -1e-6, "total tyre force {min_total}");
         // Without lift-off the same bump pulls on the road.
@@ -840,7 +840,7 @@ mod tests {
             sim.step(&mut x, &mut m, &Input::zeros(), &Input::zeros(), t, 5e-4).unwrap();
             t = (k + 1) as f64 * 5e-4;
             let y = sim.output(m, &x, &Input::zeros(), &Input::zeros(), 0.0, t);
-            min_linear = min_linear.min(p.static_tire_load() + y[crate::physics::model::out::TIRE_FORCE]);
+            min_linear = min_linear.min(p.static_tire_load() + y[crate::model::out::TIRE_FORCE]);
         }
         assert!(min_linear < -100.0, "the linear tyre must pull: {min_linear}");
     }

@@ -15,8 +15,8 @@
 //! exactly for that input; the integrals use the trapezoidal rule. Both
 //! are second-order accurate in the communication step.
 
-use crate::physics::solver::exp_argument_in_range;
-use crate::physics::spectral::{block_phis_pair, companion_invariants};
+use crate::solver::exp_argument_in_range;
+use crate::spectral::{block_phis_pair, companion_invariants};
 use nalgebra::{Complex, RowSVector, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, SQRT_2};
@@ -436,7 +436,7 @@ impl RideMetrics {
     pub fn add(&mut self, filter: &WkFilter, h: f64, t: f64, next: Sample) -> bool {
         // Same rule as the model's cache: the filter is discretized for the
         // canonical step, which depends only on (h, t).
-        self.add_step(filter, h, crate::physics::solver::canonical_step(h, t), next)
+        self.add_step(filter, h, crate::solver::canonical_step(h, t), next)
     }
 
     /// [`Self::add`] with the canonical step `hc` of (h, t) already known.

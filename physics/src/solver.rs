@@ -381,7 +381,7 @@ impl Solver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::analysis::{ramp_response_1dof, step_response_1dof};
+    use crate::analysis::{ramp_response_1dof, step_response_1dof};
 
     /// The seed configuration under a 0.1 m road step, stepped with h, against
     /// the closed-form 1-DOF response, relative to the final value.
