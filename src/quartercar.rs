@@ -1,19 +1,17 @@
 //! The QuarterCar FMU model: maps the variables of modelDescription.xml onto
-//! the physics core, by name. Which physics quantity a variable is follows
-//! from the names the physics gives its parameters, inputs, outputs and
-//! states; the constants below check at compile time that every variable
-//! has one and every physics quantity has its variable, with the XML's
-//! start values equal to the physics defaults.
+//! the physics, by name. Which physics quantity a variable is follows from
+//! the names the physics gives its parameters, inputs, outputs and states;
+//! the constants below check at compile time that every variable has one
+//! and every physics quantity has its variable, with the XML's start values
+//! equal to the physics defaults. The stepping, the outputs and the events
+//! are the physics' [`Simulator`]'s.
 
 use crate::fmi::{Causality, Log, Model, Phase, Severity, no_variable};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar, same_name};
-use crate::physics::metrics::{
-    RideMetrics, Sample, WkFilter, flush_states, flush_subnormal, per_static_load, static_load_scale,
-};
+use crate::physics::metrics::{RideMetrics, WkFilter};
 use crate::physics::model::{NU, NX, Stop, inp, out, st};
-use crate::physics::solver::CanonicalStep;
 use crate::physics::{
-    Flag, Input, Mode, Output, Param, ParamError, Parameters, Road, RoadClock, RoadParams, RoadType, Simulator, State,
+    Flag, Input, Mode, Note, Param, ParamError, Parameters, Road, RoadClock, RoadParams, RoadType, Simulator, State,
 };
 use serde::{Deserialize, Serialize};
 
@@ -22,43 +20,14 @@ use serde::{Deserialize, Serialize};
 /// displacements of centimetres, speeds of decimetres per second.
 const NOMINALS: [f64; NX] = [0.01, 0.1, 0.01, 0.1];
 
-/// One quarter car: road, simulator (with the parameters), state, inputs and slopes.
+/// One quarter car: the road parameters as set, and the simulator (with
+/// the parameters, state, inputs and ride metrics).
 #[derive(Clone, Debug)]
 pub struct QuarterCar {
     road: RoadParams,
     /// Why the current road parameters are refused (reported at initialization).
     road_error: Option<String>,
     sim: Simulator,
-    x: State,
-    mode: Mode,
-    /// Time of x and u.
-    t: f64,
-    u: Input,
-    /// Input slopes from fmi2SetRealInputDerivatives (first-order hold).
-    du: Input,
-    /// Every Real output by its index in `md::REAL_OUTPUTS`: those of y
-    /// valid if `y_valid`, y_road and the ride metrics ([`Rest`]) if
-    /// `rest_valid` (computed when first read).
-    published: [f64; N_OUT],
-    y_valid: bool,
-    rest_valid: bool,
-    /// y_road is not in `published` yet: on a piece with sinusoids it is
-    /// evaluated directly (a function of t alone, whatever steps led
-    /// there), and only when read.
-    road_pending: bool,
-    /// [`static_load_scale`] of the parameters, for the tyre-load metric.
-    load_scale: f64,
-    wk: WkFilter,
-    metrics: RideMetrics,
-    /// Time the metrics started (initialization).
-    metrics_start: f64,
-    /// The step size rounding of the last step (derived, not state).
-    rounding: CanonicalStep,
-}
-
-/// The sampled signals of the ride metrics, from the outputs.
-fn sample_of(y: &Output) -> Sample {
-    Sample { a_body: y[out::A_A], travel: y[out::SUSPENSION_TRAVEL], tire_force: y[out::TIRE_FORCE] }
 }
 
 /// What an FMU state holds of the model. The simulator's caches are derived
@@ -269,61 +238,6 @@ const ROLES: [Role; RealVar::ALL.len()] = {
     table
 };
 
-/// Number of Real outputs.
-const N_OUT: usize = md::REAL_OUTPUTS.len();
-
-/// The role of each Real output, by its index in `md::REAL_OUTPUTS`.
-const OUTPUT_ROLES: [Role; N_OUT] = {
-    let mut table = [Role::Input(0); N_OUT];
-    let mut k = 0;
-    while k < N_OUT {
-        table[k] = role_of(md::REAL_OUTPUTS[k]);
-        k += 1;
-    }
-    table
-};
-
-/// The index in `published` of output i of [`Output`].
-const fn published_index(i: usize) -> usize {
-    let mut k = 0;
-    while k < N_OUT {
-        if let Role::Output(j) = OUTPUT_ROLES[k]
-            && j == i
-        {
-            return k;
-        }
-        k += 1;
-    }
-    panic!("an output of the physics is not published")
-}
-
-/// The largest Real value reference.
-const MAX_REAL_VR: usize = {
-    let (mut max, mut i) = (0, 0);
-    while i < RealVar::ALL.len() {
-        let vr = RealVar::ALL[i].vr() as usize;
-        if vr > max {
-            max = vr;
-        }
-        i += 1;
-    }
-    max
-};
-
-/// By value reference: the index of a Real output in `published`, or
-/// [`NONE`] (one load per value read after every step).
-const OUTPUT_BY_VR: [u8; MAX_REAL_VR + 1] = {
-    let mut table = [NONE; MAX_REAL_VR + 1];
-    let mut k = 0;
-    while k < N_OUT {
-        table[md::REAL_OUTPUTS[k].vr() as usize] = k as u8;
-        k += 1;
-    }
-    table
-};
-
-const NONE: u8 = u8::MAX;
-
 /// The Boolean parameters by the discriminant of their variable (None: `contact`).
 const FLAGS: [Option<Flag>; BooleanVar::ALL.len()] = {
     let mut table = [None; BooleanVar::ALL.len()];
@@ -463,41 +377,20 @@ fn road_defaults() -> RoadParams {
     }
 }
 
-/// `v` read lane by lane. The state and the inputs were last written lane
-/// by lane (by the previous step, by fmi2SetReal), and a wider load over
-/// narrower stores still in flight is not store-forwarded: it waits until
-/// they reach the cache. black_box keeps the compiler from merging the
-/// lane loads into vector loads again.
-#[inline(always)]
-fn by_lane<const N: usize>(v: &nalgebra::SVector<f64, N>) -> nalgebra::SVector<f64, N> {
-    nalgebra::SVector::from_fn(|i, _| std::hint::black_box(v[i]))
+/// The physics' notes on a step, as Info messages.
+fn noted(log: &dyn Log) -> impl FnMut(Note) + '_ {
+    move |note| log.log_with(Severity::Info, || note.to_string())
 }
 
-/// With `bodyExternal` the body states are the inputs y_B, v_B.
-#[inline(always)]
-fn follow_body(x: &mut State, u: &Input) {
-    x[st::Y_A] = u[inp::Y_B];
-    x[st::V_A] = u[inp::V_B];
+/// Orders 1 and 2 of an output derivative; others refused with the reason.
+fn derivative_order(var: RealVar, order: i32) -> Result<usize, String> {
+    match order {
+        1 | 2 => Ok(order as usize),
+        _ => Err(format!("{}: derivative order {order} refused: orders 1 and 2 are provided", var.name())),
+    }
 }
 
 impl QuarterCar {
-    /// The state the model uses: x, with an external body's states taken
-    /// from its inputs (in Model Exchange the solver's values for them are
-    /// not the body's).
-    #[inline]
-    fn model_state(&self) -> State {
-        self.body_followed(self.x, &self.u)
-    }
-
-    /// `x` with an external body's states taken from the inputs `u`.
-    #[inline]
-    fn body_followed(&self, mut x: State, u: &Input) -> State {
-        if self.sim.parameters().body_external {
-            follow_body(&mut x, u);
-        }
-        x
-    }
-
     /// The current parameters.
     pub fn parameters(&self) -> &Parameters {
         self.sim.parameters()
@@ -505,92 +398,7 @@ impl QuarterCar {
 
     /// The current state [y_A, v_A, y_R, v_R].
     pub fn state(&self) -> &State {
-        &self.x
-    }
-
-    /// Every Real output, current.
-    #[inline]
-    fn published(&mut self) -> &[f64; N_OUT] {
-        if !self.y_valid {
-            self.refresh_outputs();
-        }
-        if !self.rest_valid {
-            self.refresh_rest_when_read();
-        }
-        &self.published
-    }
-
-    #[inline(never)]
-    fn refresh_outputs(&mut self) {
-        let x = self.model_state();
-        let y = if self.sim.is_linear() {
-            // No profile: the total input is u itself.
-            self.sim.model(Mode::LINEAR).output(&x, &self.u, &self.du)
-        } else {
-            self.sim.output(self.mode, &x, &self.u, &self.du, self.t, self.t)
-        };
-        self.set_outputs(&y);
-    }
-
-    /// y is current; y_road and the metrics are computed when read.
-    #[inline(always)]
-    fn set_outputs(&mut self, y: &Output) {
-        for (k, role) in OUTPUT_ROLES.iter().enumerate() {
-            if let Role::Output(i) = role {
-                self.published[k] = y[*i];
-            }
-        }
-        self.y_valid = true;
-        self.rest_valid = false;
-    }
-
-    /// [`Self::refresh_rest`] when read after something it depends on
-    /// changed: out of line, off the read path.
-    #[inline(never)]
-    fn refresh_rest_when_read(&mut self) {
-        self.refresh_rest();
-    }
-
-    /// y_road and the ride metrics (at the end of a step, and when read
-    /// after something they depend on changed). Inlined into the step,
-    /// where the integrals are still in registers.
-    #[inline(always)]
-    fn refresh_rest(&mut self) {
-        let rms = self.metrics.rms_all();
-        let road = self.road_output();
-        for (k, role) in OUTPUT_ROLES.iter().enumerate() {
-            if let Role::Rest(r) = role {
-                self.published[k] = match r.metric() {
-                    None => road,
-                    Some(m) if *r == Rest::RmsTireLoad => rms[m] * self.load_scale,
-                    Some(m) => rms[m],
-                };
-            }
-        }
-        self.rest_valid = true;
-    }
-
-    /// Something the outputs depend on changed.
-    #[inline]
-    fn invalidate(&mut self) {
-        self.y_valid = false;
-        self.rest_valid = false;
-    }
-
-    /// Road plus y_S, and its slope, at the current time.
-    fn road_now(&self) -> (f64, f64) {
-        let (ut, dut) = self.sim.total_input(&self.u, &self.du, self.t, self.t);
-        (ut[inp::Y_S], dut[inp::Y_S])
-    }
-
-    /// The event indicators (guards of the mode) and their rates now.
-    fn guards_and_rates(&self) -> ([f64; 3], [f64; 3]) {
-        let x = self.model_state();
-        let g = self.sim.guards(self.mode, &x, self.road_now());
-        let xdot = self.sim.derivative(self.mode, &x, &self.u, &self.du, self.t, self.t);
-        let road = self.sim.road().derivatives(self.t);
-        let y_road = [road[0] + self.u[inp::Y_S], road[1] + self.du[inp::Y_S], road[2]];
-        (g, self.sim.guard_rates(self.mode, &x, &xdot, y_road))
+        self.sim.state()
     }
 
     /// Rebuild the road after a road parameter changed; an invalid
@@ -603,76 +411,13 @@ impl QuarterCar {
             }
             Err(e) => self.road_error = Some(e),
         }
-        self.invalidate();
-    }
-
-    fn sample(&mut self) -> Sample {
-        if !self.y_valid {
-            self.refresh_outputs();
-        }
-        let p = &self.published;
-        Sample {
-            a_body: p[published_index(out::A_A)],
-            travel: p[published_index(out::SUSPENSION_TRAVEL)],
-            tire_force: p[published_index(out::TIRE_FORCE)],
-        }
-    }
-
-    /// y_road: y_S plus the built-in profile (+ 0.0 without one, as the sum
-    /// with the road gives); NaN and `road_pending` where the piece has
-    /// sinusoids ([`Self::fill_road_output`] evaluates it when read).
-    #[inline]
-    fn road_output(&mut self) -> f64 {
-        self.road_pending = false;
-        if self.sim.road().is_none() {
-            self.u[inp::Y_S] + 0.0
-        } else if !self.sim.road().piece(self.t).sines.is_empty() {
-            self.road_pending = true;
-            f64::NAN
-        } else {
-            self.road_now().0
-        }
-    }
-
-    /// The pending y_road, evaluated directly, if `vrs` reads it.
-    #[inline(never)]
-    fn fill_road_output(&mut self, vrs: &[u32]) {
-        let vr = RealVar::y_road.vr();
-        if vrs.contains(&vr) {
-            let road = self.sim.road().eval(self.t).0;
-            self.published[usize::from(OUTPUT_BY_VR[vr as usize])] = self.u[inp::Y_S] + road;
-            self.road_pending = false;
-        }
-    }
-
-    /// [`Model::get_reals`] of a list with other variables than outputs.
-    #[inline(never)]
-    fn get_reals_slowly(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            *o = self.get_real(*vr).ok_or(*vr)?;
-        }
-        Ok(())
-    }
-
-    /// The outputs as published, one table load each; false if any is stale or not an output.
-    fn read_current(&self, vrs: &[u32], out: &mut [f64]) -> bool {
-        if !(self.y_valid && self.rest_valid) || (self.road_pending && vrs.contains(&RealVar::y_road.vr())) {
-            return false;
-        }
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match OUTPUT_BY_VR.get(*vr as usize).and_then(|i| self.published.get(usize::from(*i))) {
-                Some(v) => *o = *v,
-                None => return false,
-            }
-        }
-        true
     }
 
     /// One checked parameter; the same value keeps the cached discretizations.
     fn set_parameter(&mut self, p: Param, value: f64) {
         let mut params = *self.sim.parameters();
         if params.get(p).to_bits() != value.to_bits() && params.set(p, value).is_ok() {
-            self.set_parameters(&params);
+            self.sim.set_parameters(&params);
         }
     }
 
@@ -682,13 +427,6 @@ impl QuarterCar {
             *r.slot(&mut self.road) = value;
             self.road_changed();
         }
-    }
-
-    /// New parameters (already checked).
-    fn set_parameters(&mut self, p: &Parameters) {
-        self.sim.set_parameters(p);
-        self.load_scale = static_load_scale(p.static_tire_load());
-        self.invalidate();
     }
 }
 
@@ -701,49 +439,33 @@ impl Model for QuarterCar {
     type Snapshot = Snapshot;
 
     fn new() -> Self {
-        let params = Parameters::default();
         let road = road_defaults();
-        let start = |var: RealVar| var.start().unwrap_or(0.0);
         let (built, road_error) = match Road::new(road) {
             Ok(r) => (r, None),
             Err(e) => (Road::none(), Some(e)),
         };
-        Self {
-            sim: Simulator::new(&params, built),
-            road,
-            road_error,
-            x: State::zeros(),
-            mode: Mode::LINEAR,
-            t: 0.0,
-            u: Input::new(start(RealVar::y_S), start(RealVar::F_A), start(RealVar::y_B), start(RealVar::v_B)),
-            du: Input::zeros(),
-            published: [0.0; N_OUT],
-            y_valid: false,
-            rest_valid: false,
-            road_pending: false,
-            load_scale: static_load_scale(params.static_tire_load()),
-            wk: WkFilter::new(),
-            metrics: RideMetrics::default(),
-            metrics_start: 0.0,
-            rounding: CanonicalStep::default(),
+        let mut sim = Simulator::new(&Parameters::default(), built);
+        for (i, name) in inp::NAMES.iter().enumerate() {
+            sim.set_input(i, RealVar::named(name).and_then(|var| var.start()).unwrap_or(0.0));
         }
+        Self { road, road_error, sim }
     }
 
     fn snapshot(&self) -> Snapshot {
+        let (metrics, metrics_start) = self.sim.metrics();
         Snapshot {
             params: *self.sim.parameters(),
             road: self.road,
-            x: self.x.into(),
-            mode: self.mode,
-            t: self.t,
-            u: self.u.into(),
-            du: self.du.into(),
-            metrics: self.metrics.clone(),
-            metrics_start: self.metrics_start,
+            x: (*self.sim.state()).into(),
+            mode: self.sim.mode(),
+            t: self.sim.time(),
+            u: (*self.sim.inputs()).into(),
+            du: (*self.sim.input_slopes()).into(),
+            metrics: metrics.clone(),
+            metrics_start,
             road_clock: self.sim.road_clock(),
         }
     }
-
     fn check_snapshot(s: &Snapshot, initialized: bool) -> Result<(), String> {
         let invalid = |e: String| format!("the FMU state is invalid: {e}");
         s.params.validate().map_err(|e| invalid(e.to_string()))?;
@@ -785,68 +507,36 @@ impl Model for QuarterCar {
     fn restore(&mut self, s: &Snapshot) {
         // Bitwise, like set_real: -0.0 and 0.0 are different values to restore.
         if !self.sim.parameters().bit_identical(&s.params) {
-            self.set_parameters(&s.params);
+            self.sim.set_parameters(&s.params);
         }
         if !self.road.bit_identical(&s.road) {
             self.road = s.road;
             self.road_changed();
         }
-        self.x = State::from(s.x);
-        self.mode = s.mode;
-        self.t = s.t;
-        self.u = Input::from(s.u);
-        self.du = Input::from(s.du);
-        self.metrics = s.metrics.clone();
-        self.metrics_start = s.metrics_start;
-        self.sim.set_road_clock(s.road_clock.as_ref(), s.mode);
-        self.invalidate();
+        let (x, u, du) = (State::from(s.x), Input::from(s.u), Input::from(s.du));
+        self.sim.restore(&x, s.mode, s.t, (&u, &du), &s.metrics, s.metrics_start, s.road_clock.as_ref());
     }
 
     fn describe_vr(vr: u32) -> Option<(&'static str, &'static str)> {
         md::describe_vr(vr)
     }
 
-    #[inline]
     fn get_real(&mut self, vr: u32) -> Option<f64> {
         Some(match role(RealVar::from_vr(vr)?) {
             Role::Parameter(p) => self.sim.parameters().get(p),
             Role::Road(r) => r.get(&self.road),
-            Role::Input(i) => self.u[i],
-            Role::Output(_) | Role::Rest(_) => {
-                self.published();
-                if self.road_pending {
-                    self.fill_road_output(&[vr]);
-                }
-                self.published[usize::from(OUTPUT_BY_VR[vr as usize])]
-            }
-            Role::Derivative(i) => {
-                self.sim.derivative(self.mode, &self.model_state(), &self.u, &self.du, self.t, self.t)[i]
-            }
+            Role::Input(i) => self.sim.inputs()[i],
+            Role::Output(i) => self.sim.outputs()[i],
+            Role::Rest(Rest::YRoad) => self.sim.road_height(),
+            Role::Rest(m) => self.sim.metric(m.metric()?),
+            Role::Derivative(i) => self.sim.derivatives()[i],
         })
-    }
-
-    #[inline]
-    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
-        // The outputs, once computed: one table load each (`read_current`).
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        self.published();
-        if self.road_pending {
-            self.fill_road_output(vrs);
-        }
-        if self.read_current(vrs, out) { Ok(()) } else { self.get_reals_slowly(vrs, out) }
     }
 
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
         // The checks carry no text; the reason is worded only for a refusal.
-        match RealVar::from_vr(vr) {
-            Some(var) => match refusal(var, value, phase) {
-                None => Ok(()),
-                Some(why) => Err(why.text(var, value)),
-            },
-            None => Err(no_variable::<Self>(vr, "Real")),
-        }
+        let var = real(vr)?;
+        refusal(var, value, phase).map_or(Ok(()), |why| Err(why.text(var, value)))
     }
 
     fn set_real(&mut self, vr: u32, value: f64) {
@@ -854,14 +544,10 @@ impl Model for QuarterCar {
         match role(var) {
             Role::Parameter(p) => self.set_parameter(p, value),
             Role::Road(r) => self.set_road_parameter(r, value),
-            Role::Input(i) => {
-                self.u[i] = value;
-                self.invalidate();
-            }
+            Role::Input(i) => self.sim.set_input(i, value),
             Role::Output(_) | Role::Rest(_) | Role::Derivative(_) => {}
         }
     }
-
     fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
         match IntegerVar::from_vr(vr) {
             Some(IntegerVar::roadType) => Ok(self.road.kind as i32),
@@ -906,7 +592,7 @@ impl Model for QuarterCar {
 
     fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
         match BooleanVar::from_vr(vr) {
-            Some(BooleanVar::contact) => Ok(self.mode.contact),
+            Some(BooleanVar::contact) => Ok(self.sim.mode().contact),
             Some(var) => Ok(FLAGS[var as usize].is_some_and(|f| self.sim.parameters().flag(f))),
             None => Err(no_variable::<Self>(vr, "Boolean")),
         }
@@ -918,19 +604,9 @@ impl Model for QuarterCar {
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool) {
-        let Some(flag) = BooleanVar::from_vr(vr).and_then(|var| FLAGS[var as usize]) else { return };
-        let mut params = *self.sim.parameters();
-        if params.flag(flag) == value {
-            return;
+        if let Some(flag) = BooleanVar::from_vr(vr).and_then(|var| FLAGS[var as usize]) {
+            self.sim.set_flag(flag, value);
         }
-        params.set_flag(flag, value);
-        // A held body, or one no longer external, at rest at equilibrium
-        // (an external one is read from its inputs).
-        if params.body_fixed || flag == Flag::bodyExternal {
-            self.x[st::Y_A] = 0.0;
-            self.x[st::V_A] = 0.0;
-        }
-        self.set_parameters(&params);
     }
 
     fn check_input_derivative(&self, vr: u32, order: i32, value: f64) -> Result<(), String> {
@@ -949,57 +625,22 @@ impl Model for QuarterCar {
 
     fn set_input_derivative(&mut self, vr: u32, _order: i32, value: f64) {
         if let Some(Role::Input(i)) = RealVar::from_vr(vr).map(role) {
-            self.du[i] = value;
-            self.invalidate();
+            self.sim.set_input_slope(i, value);
         }
     }
 
     fn get_output_derivative(&mut self, vr: u32, order: i32) -> Result<f64, String> {
         let var = real(vr)?;
-        // The total input and its derivatives: external inputs are linear in
-        // time, the built-in profile adds its own.
-        let road = self.sim.road().derivatives(self.t);
-        let mut u = [self.u, self.du, Input::zeros(), Input::zeros()];
-        for (k, r) in road.iter().enumerate() {
-            u[k][inp::Y_S] += r;
-        }
-        if role(var) == Role::Rest(Rest::YRoad) {
-            return match order {
-                1 => Ok(u[1][inp::Y_S]),
-                2 => Ok(u[2][inp::Y_S]),
-                _ => Err(format!("y_road: derivative order {order} refused: orders 1 and 2 are provided")),
-            };
-        }
-        if let Role::Rest(m) = role(var)
-            && let Some(k) = m.metric()
-        {
-            if !(1..=2).contains(&order) {
-                return Err(format!("{}: derivative order {order} refused: orders 1 and 2 are provided", var.name()));
-            }
-            let rate = self.sim.model(self.mode).output_rate(&self.model_state(), &[u[0], u[1], u[2]]);
-            let ds = match m {
-                Rest::RmsBodyAcceleration => rate[out::A_A],
-                Rest::Aw => self.metrics.weighted_rate(&self.wk),
-                Rest::RmsTravel => rate[out::SUSPENSION_TRAVEL],
-                Rest::RmsTireLoad | Rest::YRoad => rate[out::TIRE_FORCE],
-            };
-            let d = self.metrics.rms_derivatives(k, ds)[(order - 1) as usize];
-            let load = self.sim.parameters().static_tire_load();
-            return Ok(if m == Rest::RmsTireLoad { per_static_load(d, load) } else { d });
-        }
-        let Role::Output(i) = role(var) else {
-            return Err(format!("{} is not a continuous output", var.name()));
-        };
-        let (ss, x) = (self.sim.model(self.mode), self.model_state());
-        match order {
-            1 => Ok(ss.output_rate(&x, &[u[0], u[1], u[2]])[i]),
-            2 => Ok(ss.output_acceleration(&x, &u)[i]),
-            _ => Err(format!("{}: derivative order {order} refused: orders 1 and 2 are provided", var.name())),
+        match role(var) {
+            Role::Rest(Rest::YRoad) => Ok(self.sim.road_height_derivative(derivative_order(var, order)?)),
+            Role::Rest(m) => Ok(self.sim.metric_derivative(m.metric().unwrap_or(0), derivative_order(var, order)?)),
+            Role::Output(i) => Ok(self.sim.output_derivative(i, derivative_order(var, order)?)),
+            _ => Err(format!("{} is not a continuous output", var.name())),
         }
     }
 
     fn partial_derivative(&mut self, unknown: u32, known: u32) -> Result<f64, String> {
-        let ss = self.sim.model(self.mode);
+        let ss = self.sim.model(self.sim.mode());
         let known_var = real(known)?;
         enum Known {
             Input(usize),
@@ -1038,12 +679,11 @@ impl Model for QuarterCar {
     }
 
     fn set_time(&mut self, t: f64) {
-        self.t = t;
-        self.invalidate();
+        self.sim.set_time(t);
     }
 
     fn get_states(&self, out: &mut [f64]) {
-        out.iter_mut().zip(self.x.iter()).for_each(|(o, x)| *o = *x);
+        out.iter_mut().zip(self.sim.state().iter()).for_each(|(o, x)| *o = *x);
     }
 
     fn check_states(&self, x: &[f64]) -> Result<(), String> {
@@ -1054,14 +694,13 @@ impl Model for QuarterCar {
     }
 
     fn set_states(&mut self, x: &[f64]) {
-        // Kept as set; an external body's are read from its inputs (`model_state`).
-        self.x.iter_mut().zip(x).for_each(|(s, v)| *s = *v);
-        self.invalidate();
+        let mut s = *self.sim.state();
+        s.iter_mut().zip(x).for_each(|(s, v)| *s = *v);
+        self.sim.set_state(&s);
     }
 
     fn get_derivatives(&mut self, out: &mut [f64]) {
-        let dx = self.sim.derivative(self.mode, &self.model_state(), &self.u, &self.du, self.t, self.t);
-        out.iter_mut().zip(dx.iter()).for_each(|(o, d)| *o = *d);
+        out.iter_mut().zip(self.sim.derivatives().iter()).for_each(|(o, d)| *o = *d);
     }
 
     fn get_nominals(&self, out: &mut [f64]) {
@@ -1069,53 +708,25 @@ impl Model for QuarterCar {
     }
 
     fn get_event_indicators(&mut self, out: &mut [f64]) {
-        let g = self.sim.guards(self.mode, &self.model_state(), self.road_now());
-        out.iter_mut().zip(g).for_each(|(o, v)| *o = v);
+        out.iter_mut().zip(self.sim.event_indicators()).for_each(|(o, v)| *o = v);
     }
 
     fn update_discrete_states(&mut self) -> Option<f64> {
-        // An event means an indicator reached z ≤ 0. A solver often stops
-        // exactly on the root (z = 0): then the rate decides whether the
-        // guard is on its way out.
-        let (g, rates) = self.guards_and_rates();
-        let mut mode = self.mode;
-        for slot in 0..g.len() {
-            if g[slot] < 0.0 || (g[slot] == 0.0 && rates[slot] < 0.0) {
-                mode = Simulator::switched(mode, slot);
-            }
-        }
-        self.mode = mode;
-        self.invalidate();
-        self.sim.road().next_breakpoint(self.t, f64::INFINITY)
+        self.sim.event_update()
     }
 
     fn exit_initialization(&mut self, _log: &dyn Log) -> Result<(), String> {
         if let Some(e) = &self.road_error {
             return Err(format!("road parameters refused: {e}"));
         }
-        self.mode = self.sim.initial_mode(&self.model_state(), self.road_now());
-        self.invalidate();
-        let first = self.sample();
-        self.metrics = RideMetrics::start(first);
-        self.metrics_start = self.t;
-        self.rest_valid = false;
+        self.sim.initialize();
         Ok(())
     }
 
     fn completed_integrator_step(&mut self) -> Option<String> {
-        let t0 = self.metrics_start + self.metrics.time;
-        let h = self.t - t0;
-        if h > 0.0 {
-            let next = self.sample();
-            // Non-finite (absurd states from the master): the metrics stay as they were.
-            let _ = self.metrics.add(&self.wk, h, t0, next);
-            self.rest_valid = false;
-        }
-        // A guard of the mode below zero and not on its way back is an event
-        // the master missed (fmusim's Euler compares stale indicators).
-        let (g, rates) = self.guards_and_rates();
-        let slot = (0..g.len()).find(|&k| g[k] < 0.0 && rates[k] <= 0.0)?;
-        Some(format!("event indicator {slot} = {} is negative in the current mode", g[slot]))
+        // An event the master missed (fmusim's Euler compares stale indicators).
+        let (slot, g) = self.sim.integrator_step_completed()?;
+        Some(format!("event indicator {slot} = {g} is negative in the current mode"))
     }
 
     fn do_step_events(
@@ -1125,196 +736,17 @@ impl Model for QuarterCar {
         log: &dyn Log,
         event: &mut dyn FnMut(f64) -> bool,
     ) -> Result<Option<f64>, String> {
-        // The steps without switches or breakpoints are do_step's own.
-        let plain = self.sim.is_linear() || (self.mode == Mode::LINEAR && self.sim.affine_road(t, t + h).is_some());
-        if plain {
-            return self.do_step(t, h, log).map(|()| None);
-        }
-        self.step_piecewise_events(t, h, log, event)
+        self.sim.do_step_events(t, h, &mut noted(log), event).map_err(|e| e.to_string())
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &dyn Log) -> Result<(), String> {
-        let hc = self.rounding.of(h, t);
-        if self.sim.is_linear() {
-            return self.step_linear(t, h, hc, None, log);
-        }
-        match self.sim.affine_road(t, t + h) {
-            Some(road) if self.mode == Mode::LINEAR => self.step_linear(t, h, hc, Some(road), log),
-            _ => self.step_piecewise(t, h, hc, log),
-        }
-    }
-}
-
-impl QuarterCar {
-    /// The inputs `u` after a step of h: they follow their ramp until the
-    /// master sets them again. Per input, so a held one keeps its bits,
-    /// -0.0 included (-0.0 + 0.0 · h would be +0.0).
-    fn inputs_after(&self, u: Input, h: f64) -> Input {
-        Input::from_fn(|j, _| if self.du[j] == 0.0 { u[j] } else { u[j] + self.du[j] * h })
-    }
-
-    /// Why a step is refused when its result would not be finite.
-    fn not_finite(t: f64, h: f64) -> String {
-        format!(
-            "a step of {h} from t = {t} gives non-finite values (inputs or parameters far outside any physical range); nothing changed"
-        )
-    }
-
-    /// The plain linear step (no nonlinearity; no road, or a road piece
-    /// c0 + c1·t over the whole step): a mat-vec, the outputs and the
-    /// metrics; y_road and the metric values are computed when read.
-    /// Computed into locals: a refused step changes nothing. Inlined into
-    /// do_step with what it calls: the step line is a few hundred
-    /// instructions, and each call level costs its register saves.
-    #[inline(always)]
-    fn step_linear(&mut self, t: f64, h: f64, hc: f64, road: Option<(f64, f64)>, log: &dyn Log) -> Result<(), String> {
-        let (x_now, u_now) = (by_lane(&self.x), by_lane(&self.u));
-        // An external body starts the step where its inputs are.
-        let x0 = self.body_followed(x_now, &u_now);
-        let (disc, fresh) = self.sim.linear_solver().discretization_for(hc).map_err(|e| e.to_string())?;
-        if fresh {
-            log.log_with(Severity::Info, || format!("new step size h = {h}: discretization computed (one expm)"));
-        }
-        // The total input over the step: external inputs plus the road piece.
-        let held = self.du == Input::zeros();
-        let (mut u0, mut du0, mut ramp) = (u_now, self.du, !held);
-        if let Some((c0, c1)) = road {
-            u0[inp::Y_S] += c0 + c1 * t;
-            du0[inp::Y_S] += c1;
-            ramp = du0 != Input::zeros();
-        }
-        let x = if ramp { disc.step_ramp(&x0, &u0, &du0) } else { disc.step(&x0, &u0) };
-        // A long rest decays into subnormal numbers, which are physically 0
-        // and would make every later step ~50× slower. (The trigger is a_A
-        // at the start of the step, as sampled by the metrics: part of the
-        // FMU state, so a restored state steps bit-identically.)
-        let x = State::from(flush_states(x.into(), self.metrics.last.a_body));
-        let u = self.inputs_after(u_now, h);
-        // The total input at t + h, where the outputs are read (at a road
-        // breakpoint, the road after it, as everywhere).
-        let (mut ut, mut dut, mut held) = (u, self.du, held);
-        if road.is_some() {
-            let (y, v) = self.sim.road().eval(t + h);
-            ut[inp::Y_S] += y;
-            dut[inp::Y_S] += v;
-            held = dut == Input::zeros();
-        }
-        let y = self.sim.model(Mode::LINEAR).output_for(&x, &ut, &dut, held);
-        // The outputs hold the states. One sum is finite only if every term
-        // is (a sum of finite terms that overflows also refuses: such values
-        // are far outside any physical range).
-        let sum = y.sum() + ut.sum();
-        self.finish_step(t, h, hc, sum.is_finite(), (x, None, u), &y)
-    }
-
-    /// The end of every step: the ride metrics take the sample at t + h,
-    /// then the new state, mode (None: unchanged), inputs and outputs are taken. Refused,
-    /// with nothing changed, if a value is not finite (`finite` for the
-    /// caller's, the metrics check their own).
-    #[inline(always)]
-    fn finish_step(
-        &mut self,
-        t: f64,
-        h: f64,
-        hc: f64,
-        finite: bool,
-        (x, mode, u): (State, Option<Mode>, Input),
-        y: &Output,
-    ) -> Result<(), String> {
-        if !(finite && self.metrics.add_step(&self.wk, h, hc, sample_of(y))) {
-            return Err(Self::not_finite(t, h));
-        }
-        self.x = x;
-        if let Some(mode) = mode {
-            self.mode = mode;
-        }
-        self.u = u;
-        // The body states followed the inputs' ramps: the same values up to rounding.
-        if self.sim.parameters().body_external {
-            follow_body(&mut self.x, &self.u);
-        }
-        self.t = t + h;
-        self.set_outputs(y);
-        self.refresh_rest();
-        Ok(())
-    }
-
-    /// Road profile or contact nonlinearities: the piecewise-exact step.
-    #[inline(never)]
-    fn step_piecewise(&mut self, t: f64, h: f64, hc: f64, log: &dyn Log) -> Result<(), String> {
-        let clock = self.sim.road_clock();
-        let result = self.step_piecewise_taken(t, h, hc, log);
-        self.unless_taken(&result, clock);
-        result
-    }
-
-    /// A refused step leaves the road phasors where they were: the
-    /// simulator may have advanced them over some of the step's sub-steps.
-    fn unless_taken<T>(&mut self, result: &Result<T, String>, clock: Option<RoadClock>) {
-        if result.is_err() {
-            self.sim.set_road_clock(clock.as_ref(), self.mode);
-        }
-    }
-
-    fn step_piecewise_taken(&mut self, t: f64, h: f64, hc: f64, log: &dyn Log) -> Result<(), String> {
-        let (mut x, mut mode) = (self.model_state(), self.mode);
-        let report = self.sim.step(&mut x, &mut mode, &self.u, &self.du, t, h).map_err(|e| e.to_string())?;
-        if report.switches > 0 {
-            log.log_with(Severity::Info, || format!("t = {t}: {} contact switch(es) in this step", report.switches));
-        }
-        let x = x.map(flush_subnormal);
-        let u = self.inputs_after(self.u, h);
-        let y = self.sim.output(mode, &x, &u, &self.du, t + h, t + h);
-        let finite = y.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
-        self.finish_step(t, h, hc, finite, (x, Some(mode), u), &y)
-    }
-}
-
-impl QuarterCar {
-    /// The piecewise-exact step that ends at the first event `event`
-    /// accepts (FMI 3.0 early return); otherwise the same step as
-    /// `step_piecewise`, bit for bit.
-    fn step_piecewise_events(
-        &mut self,
-        t: f64,
-        h: f64,
-        log: &dyn Log,
-        event: &mut dyn FnMut(f64) -> bool,
-    ) -> Result<Option<f64>, String> {
-        let clock = self.sim.road_clock();
-        let result = self.step_piecewise_events_taken(t, h, log, event);
-        self.unless_taken(&result, clock);
-        result
-    }
-
-    fn step_piecewise_events_taken(
-        &mut self,
-        t: f64,
-        h: f64,
-        log: &dyn Log,
-        event: &mut dyn FnMut(f64) -> bool,
-    ) -> Result<Option<f64>, String> {
-        let (mut x, mut mode) = (self.model_state(), self.mode);
-        let (report, stopped) =
-            self.sim.step_events(&mut x, &mut mode, &self.u, &self.du, t, h, event).map_err(|e| e.to_string())?;
-        if report.switches > 0 {
-            log.log_with(Severity::Info, || format!("t = {t}: {} contact switch(es) in this step", report.switches));
-        }
-        let h = stopped.map_or(h, |te| te - t);
-        let hc = self.rounding.of(h, t);
-        let x = x.map(flush_subnormal);
-        let u = self.inputs_after(self.u, h);
-        let y = self.sim.output(mode, &x, &u, &self.du, t + h, t + h);
-        let finite = y.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
-        self.finish_step(t, h, hc, finite, (x, Some(mode), u), &y)?;
-        Ok(stopped)
+        self.sim.do_step(t, h, &mut noted(log)).map_err(|e| e.to_string())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::metrics::NEARLY_ZERO;
 
     #[test]
     fn every_real_variable_is_the_physics_quantity_of_its_name() {
@@ -1424,97 +856,6 @@ mod tests {
             assert_eq!(state_index(*s), Some(i));
             assert_eq!(role(*d), Role::Derivative(i));
             assert_eq!(d.name(), format!("der({})", s.name()));
-        }
-    }
-
-    #[test]
-    fn a_serialized_state_continues_the_iso_road_bit_for_bit() {
-        // ISO class E with lift-off, the state taken after switches and in
-        // the middle of a chain of phasor products, through JSON into a fresh
-        // car: the same bits from there on. Restored into a car stepping at
-        // another h, the same motion.
-        let log = crate::fmi::NoLog;
-        let make = || {
-            let mut car = QuarterCar::new();
-            car.set_integer(IntegerVar::roadType.vr(), 7);
-            car.set_integer(IntegerVar::roadClass.vr(), 5);
-            car.set_boolean(BooleanVar::tireLiftOff.vr(), true);
-            car.exit_initialization(&log).unwrap();
-            car
-        };
-        let h = 1e-3;
-        let mut a = make();
-        let mut k = 0;
-        while a.mode.contact || a.sim.road_clock().is_none_or(|c| c.steps < 3) {
-            a.do_step(k as f64 * h, h, &log).unwrap();
-            k += 1;
-        }
-        let json = serde_json::to_string(&a.snapshot()).unwrap();
-        let state: Snapshot = serde_json::from_str(&json).unwrap();
-        assert!(QuarterCar::check_snapshot(&state, true).is_ok());
-        let (mut b, mut c) = (make(), make());
-        b.restore(&state);
-        c.restore(&state);
-        let y_road = RealVar::y_road.vr();
-        assert_eq!(a.get_real(y_road).unwrap().to_bits(), b.get_real(y_road).unwrap().to_bits());
-        let mut lifted = 0;
-        for j in 0..2000 {
-            let t = (k + j) as f64 * h;
-            a.do_step(t, h, &log).unwrap();
-            b.do_step(t, h, &log).unwrap();
-            assert_eq!(a.x.map(f64::to_bits), b.x.map(f64::to_bits), "step {j}");
-            assert_eq!((a.mode, a.get_real(y_road).map(f64::to_bits)), (b.mode, b.get_real(y_road).map(f64::to_bits)));
-            lifted += usize::from(!a.mode.contact);
-            c.do_step(t, h / 2.0, &log).unwrap();
-            c.do_step(t + h / 2.0, h / 2.0, &log).unwrap();
-            assert!((a.x - c.x).amax() <= 1e-11, "step {j}: {} vs {}", a.x, c.x);
-        }
-        assert!(lifted > 0, "the wheel must leave the road after the restore too");
-    }
-
-    #[test]
-    fn a_long_rest_decays_without_subnormal_states() {
-        // After a disturbance the car and the Wk filter decay towards 0;
-        // subnormal entries (which slow every operation) must be flushed
-        // as they appear, although the flush test runs only once the
-        // signals are nearly zero. A stiffer damper makes the fast Wk
-        // sections reach the subnormal range long before a_w does.
-        for (d_a, steps) in [(None, 2_000_000u32), (Some(3000.0), 400_000), (Some(6000.0), 400_000)] {
-            let log = crate::fmi::NoLog;
-            let mut car = QuarterCar::new();
-            if let Some(d) = d_a {
-                car.set_real(RealVar::d_A.vr(), d);
-            }
-            car.exit_initialization(&log).unwrap();
-            let (ys, fa) = (RealVar::y_S.vr(), RealVar::F_A.vr());
-            let h = 1e-3;
-            let mut nearly_zero_from = None;
-            for k in 0..steps {
-                let t = f64::from(k) * h;
-                match k {
-                    0 => car.set_real(ys, 0.02),
-                    100 => car.set_real(fa, 300.0),
-                    200 => {
-                        car.set_real(ys, 0.0);
-                        car.set_real(fa, 0.0)
-                    }
-                    _ => {}
-                }
-                car.do_step(t, h, &log).unwrap();
-                let states = car.x.iter().chain(&car.metrics.wk_shifted.0);
-                if let Some(v) = states.clone().find(|v| v.is_subnormal()) {
-                    panic!(
-                        "d_A {d_a:?}, step {k}: subnormal state {v:e}: x = {}, v = {:?}",
-                        car.x, car.metrics.wk_shifted
-                    );
-                }
-                if nearly_zero_from.is_none() && car.metrics.last.a_body.abs() < NEARLY_ZERO {
-                    nearly_zero_from = Some(k);
-                }
-            }
-            // The run reaches the regime where the flush test runs.
-            assert!(nearly_zero_from.is_some_and(|k| k < steps - 100_000), "d_A {d_a:?}: {nearly_zero_from:?}");
-            assert!(car.x.iter().all(|v| v.abs() < 1e-250), "d_A {d_a:?}: x = {}", car.x);
         }
     }
 

@@ -14,6 +14,7 @@ pub mod road;
 pub mod simulator;
 pub mod solver;
 pub mod spectral;
+pub mod stepping;
 
 pub use model::{Input, Mode, NU, NX, NY, Output, State, StateSpace, Stop};
 pub use params::{Flag, Param, ParamError, Parameters, Rule};
@@ -21,3 +22,4 @@ pub use phasor::RoadClock;
 pub use road::{Road, RoadParams, RoadType};
 pub use simulator::Simulator;
 pub use solver::{Discretization, Solver};
+pub use stepping::{METRICS, Note, StepError};

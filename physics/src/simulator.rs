@@ -27,6 +27,7 @@ use super::params::Parameters;
 use super::phasor::{RoadClock, RoadPhasors};
 use super::road::{Piece, Road, Sum};
 use super::solver::{Discretization, Solver, SolverError};
+use super::stepping::Car;
 use nalgebra::{Complex, SMatrix, SVector};
 
 /// Switching functions are evaluated at least this often \[s\].
@@ -69,7 +70,8 @@ struct ModeData {
     phasors: Vec<CVec>,
 }
 
-/// The model with its road and contact modes.
+/// The model with its road and contact modes, and the car it steps (see
+/// [`super::stepping`]).
 #[derive(Clone, Debug)]
 pub struct Simulator {
     params: Parameters,
@@ -79,6 +81,8 @@ pub struct Simulator {
     phasors: RoadPhasors,
     /// Evaluate every sinusoid directly at every time (the reference).
     direct: bool,
+    /// State, inputs, time and ride metrics.
+    pub(crate) car: Car,
 }
 
 /// What happened in a step.
@@ -93,7 +97,7 @@ impl Simulator {
     pub fn new(params: &Parameters, road: Road) -> Self {
         let modes = Self::build(params, &road);
         let phasors = Self::phasors_of(&road, &modes);
-        Self { params: *params, road, modes, phasors, direct: false }
+        Self { params: *params, road, modes, phasors, direct: false, car: Car::new(params) }
     }
 
     fn rebuild(&mut self) {
@@ -154,12 +158,14 @@ impl Simulator {
     /// New parameters: rebuild every mode.
     pub fn set_parameters(&mut self, p: &Parameters) {
         self.params = *p;
+        self.car.parameters_changed(p);
         self.rebuild();
     }
 
     /// New road: rebuild the particular solutions.
     pub fn set_road(&mut self, road: Road) {
         self.road = road;
+        self.car.road_changed();
         self.rebuild();
     }
 
