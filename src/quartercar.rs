@@ -521,6 +521,7 @@ impl Model for QuarterCar {
         md::describe_vr(vr)
     }
 
+    #[inline]
     fn get_real(&mut self, vr: u32) -> Option<f64> {
         Some(match role(RealVar::from_vr(vr)?) {
             Role::Parameter(p) => self.sim.parameters().get(p),

@@ -207,9 +207,6 @@ impl WkStep {
 
     /// [`Self::new`] written over `self` (a cache entry, without copies),
     /// for an h that [`Self::refuses`] accepts.
-    // Only when the step size changes: kept out of the per-step code.
-    #[cold]
-    #[inline(never)]
     fn fill(&mut self, f: &WkFilter, h: f64) {
         let inv_h = 1.0 / h;
         self.h = h;
@@ -243,7 +240,6 @@ impl WkStep {
     }
 
     /// The shifted state after the step, for input a0 at its start.
-    #[inline(always)]
     fn advance_shifted(&self, v: &WkState, a0: f64) -> [f64; NW] {
         let (z, dz) = (&v.0[..NS], &v.0[NS..]);
         let mut out = [0.0; NW];
@@ -255,7 +251,6 @@ impl WkStep {
     }
 
     /// The weighted acceleration of a filter state.
-    #[inline(always)]
     fn output(&self, w: &WkState) -> f64 {
         let t = |k: usize| self.beta[k] * w.0[k] + self.alpha[k] * w.0[NS + k];
         (t(0) + t(2)) + (t(1) + t(3))
@@ -297,7 +292,6 @@ pub const NEARLY_ZERO: f64 = 1e-200;
 /// them, from the step before) is [`NEARLY_ZERO`]: a decaying state nears
 /// the subnormal range only with its outputs, so the per-entry test runs
 /// only then and not on every step.
-#[inline(always)]
 pub fn flush_states<const N: usize>(states: [f64; N], signal: f64) -> [f64; N] {
     if signal.abs() < NEARLY_ZERO { states.map(flush_subnormal) } else { states }
 }
@@ -440,7 +434,6 @@ impl RideMetrics {
     }
 
     /// [`Self::add`] with the canonical step `hc` of (h, t) already known.
-    #[inline(always)]
     pub fn add_step(&mut self, filter: &WkFilter, h: f64, hc: f64, next: Sample) -> bool {
         // Two entries, like the model's cache: a master's h = t_(k+1) − t_k
         // can round to two neighbouring canonical steps in turn, and one
@@ -465,8 +458,8 @@ impl RideMetrics {
         let Some(step) = &self.steps[slot] else { return false };
         let (a0, aw0) = (self.last.a_body, self.a_w_last);
         // The state is shifted by the last step's B; a new step size needs
-        // it shifted by its own (out of line: fmpy's h alternates between
-        // two canonical steps, a fixed h never does).
+        // it shifted by its own (fmpy's h alternates between two canonical
+        // steps, a fixed h never does).
         let v = if step.h.to_bits() == self.wk_shift_h.to_bits() {
             self.wk_shifted
         } else {
@@ -482,14 +475,11 @@ impl RideMetrics {
         let v1 = WkState(flush_states(step.advance_shifted(&v, a0), a0.abs().min(aw0.abs())));
         let aw1 = step.output(&v1) + step.ob * next.a_body;
         let trap = |a: f64, b: f64| 0.5 * h * (a * a + b * b);
-        // The last travel and tyre force one by one (black_box): the last
-        // step wrote them by 8-byte stores, and one 16-byte load of both,
-        // as the compiler would make, is not store-forwarded on x86.
         let integrals = [
             self.integrals[0] + trap(a0, next.a_body),
             self.integrals[1] + trap(aw0, aw1),
-            self.integrals[2] + trap(std::hint::black_box(self.last.travel), next.travel),
-            self.integrals[3] + trap(std::hint::black_box(self.last.tire_force), next.tire_force),
+            self.integrals[2] + trap(self.last.travel, next.travel),
+            self.integrals[3] + trap(self.last.tire_force, next.tire_force),
         ];
         // One sum is finite only if every term is (an overflowing sum of
         // finite terms also refuses: such values are far outside any use).
@@ -534,9 +524,8 @@ impl RideMetrics {
     }
 
     /// The state shifted for `step` instead of the last step's size:
-    /// v + (B_last − B) a_last. Out of line, but not rare: fmpy's h
-    /// alternates between two canonical steps.
-    #[inline(never)]
+    /// v + (B_last − B) a_last (not rare: fmpy's h alternates between two
+    /// canonical steps).
     fn reshifted(&self, filter: &WkFilter, step: &WkStep) -> Option<WkState> {
         let (bz, bd) = self.shift_b(filter)?;
         let (mut v, a) = (self.wk_shifted.0, self.last.a_body);
@@ -548,9 +537,7 @@ impl RideMetrics {
     }
 
     /// The four RMS values so far (0 a_A, 1 a_w, 2 travel, 3 F_dyn; 0 before
-    /// any time has passed): one reciprocal and the roots side by side
-    /// (they are read after every step).
-    #[inline]
+    /// any time has passed).
     pub fn rms_all(&self) -> [f64; 4] {
         // The integrals are finite and ≥ 0, so before any time has passed
         // I·0 = 0.

@@ -308,7 +308,6 @@ impl StateSpace {
     /// product of every row costs 10 % of the step line, by callgrind). The
     /// three force rows are the dense products. Read after every step; a
     /// test checks it against the dense product in every mode.
-    #[inline(always)]
     pub fn output(&self, x: &State, u: &Input, du: &Input) -> Output {
         self.output_for(x, u, du, *du == Input::zeros())
     }
@@ -317,7 +316,6 @@ impl StateSpace {
     ///
     /// D has entries in the first two columns only (B has no y_B, v_B
     /// columns, and the kinematic rows read the body off the state).
-    #[inline(always)]
     pub fn output_for(&self, x: &State, u: &Input, du: &Input, held: bool) -> Output {
         let (c, d, f, g) = (&self.c, &self.d, &self.f, &self.gy);
         let row = |i: usize| {

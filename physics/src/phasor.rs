@@ -167,7 +167,6 @@ impl RoadPhasors {
     }
 
     /// Add `COLUMNS` columns of a sums matrix times their phasor parts.
-    #[inline(always)]
     fn add_columns(acc: &mut [[f64; SUMS]; COLUMNS], cols: &[f64], z: &[f64]) {
         for u in 0..COLUMNS {
             for i in 0..SUMS {
@@ -177,7 +176,6 @@ impl RoadPhasors {
     }
 
     /// The partial sums added up in a fixed order: X_p and the road (y, ẏ).
-    #[inline(always)]
     fn totals(acc: &[[f64; SUMS]; COLUMNS]) -> (State, (f64, f64)) {
         let r: [f64; SUMS] = std::array::from_fn(|i| (acc[0][i] + acc[1][i]) + (acc[2][i] + acc[3][i]));
         (State::new(r[0], r[1], r[2], r[3]), (r[NX], r[NX + 1]))
@@ -187,7 +185,6 @@ impl RoadPhasors {
     /// c + i s: the product of the SUMS × 2N matrix with [s; c], column by
     /// column (the six sums side by side in vector registers), in four
     /// interleaved partial sums.
-    #[inline(always)]
     fn sums_of(g: &[f64], c: &[f64], s: &[f64]) -> (State, (f64, f64)) {
         let n = c.len();
         let mut acc = [[0.0; SUMS]; COLUMNS];

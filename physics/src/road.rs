@@ -97,7 +97,6 @@ impl Default for RoadParams {
 
 /// a·b exactly, as the rounded product and its error (Dekker, without
 /// a fused multiply-add: the same bits on every platform).
-#[inline(always)]
 fn two_product(a: f64, b: f64) -> (f64, f64) {
     let split = |x: f64| {
         let c = 134_217_729.0 * x;

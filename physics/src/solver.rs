@@ -224,7 +224,6 @@ impl Discretization {
     }
 
     /// x(t+h) for inputs held at `u`.
-    #[inline(always)]
     pub fn step(&self, x: &State, u: &Input) -> State {
         // Written out: nalgebra's generic product is not inlined here, and
         // this runs on every step.
@@ -300,7 +299,6 @@ impl Solver {
 
     /// The discretization for step size `h`, computed (not cached): from
     /// the splitting, or the augmented expm where it is refused.
-    #[inline(never)]
     pub fn exact(&self, h: f64) -> Result<Discretization, SolverError> {
         match &self.spectral {
             Some(sp) => Discretization::from_spectral(sp, h),
@@ -337,7 +335,6 @@ impl Solver {
     }
 
     /// The discretization for a step size that is already canonical.
-    #[inline(always)]
     pub fn discretization_for(&mut self, h: f64) -> Result<(&Discretization, bool), SolverError> {
         let hit = self.cache.iter().position(|d| d.is_some_and(|d| d.h.to_bits() == h.to_bits()));
         let (slot, fresh) = match hit {
@@ -352,7 +349,6 @@ impl Solver {
 
     /// A cache miss: the discretization for h computed over the older
     /// entry (in place, without copies); its slot.
-    #[inline(never)]
     fn compute_entry(&mut self, h: f64) -> Result<usize, SolverError> {
         let slot = 1 - self.newest;
         match &self.spectral {

@@ -127,7 +127,6 @@ const TERMS_BY_EXPONENT: [u8; 41] = {
 
 /// The number of series terms after Z⁰ for 0 ≤ r ≤ 2, from r's exponent
 /// bits (no search).
-#[inline(always)]
 fn series_terms(r: f64) -> usize {
     let e = ((r.to_bits() >> 52) & 0x7FF) as i64 - 1023;
     TERMS_BY_EXPONENT[(e.clamp(LOWEST_EXPONENT, 0) - LOWEST_EXPONENT) as usize] as usize
@@ -175,7 +174,6 @@ fn scalar_phis(z: f64) -> [f64; 4] {
 /// The dimensionless [φ₀, φ₀ − I, φ₁, φ₂] of Z = x I + N_h, N_h² = y I, for
 /// r = |x| + √|y| > 1; `y_lo` is the rounding error of y (y + y_lo is y to
 /// about 32 digits).
-#[inline(never)]
 fn closed_form(x: f64, y: f64, y_lo: f64) -> [Pair; 4] {
     if y > 0.0 {
         let d = y.sqrt();
@@ -298,7 +296,6 @@ pub fn block_phis_pair(b: [(f64, f64); 2], q_lo: [f64; 2], h: f64) -> [BlockPhis
 }
 
 /// The dimensionless [φ₀, φ₀ − I, φ₁, φ₂] of Mh scaled to Φ, Φ − I, Ψ, Ψ₂.
-#[inline(always)]
 fn with_step([p0, p0m, p1, p2]: [Pair; 4], h: f64) -> BlockPhis {
     let h2 = h * h;
     BlockPhis {
@@ -323,7 +320,6 @@ type M42 = SMatrix<f64, NX, NU>;
 
 /// A linear combination Σ_k w_k·X_k of four same-shaped matrices, entry by
 /// entry, into `out` (written out: vectorized, no generic product, no copy).
-#[inline(always)]
 fn combine_into<const R: usize, const C: usize>(
     w: [f64; 4],
     x: &[SMatrix<f64, R, C>; 4],
@@ -336,7 +332,6 @@ fn combine_into<const R: usize, const C: usize>(
 }
 
 /// [`combine_into`] + `out`.
-#[inline(always)]
 fn add_combination<const R: usize, const C: usize>(
     w: [f64; 4],
     x: &[SMatrix<f64, R, C>; 4],
@@ -349,7 +344,6 @@ fn add_combination<const R: usize, const C: usize>(
 }
 
 /// Σ_k w_k·X_k.
-#[inline(always)]
 fn combine<const R: usize, const C: usize>(w: [f64; 4], x: &[SMatrix<f64, R, C>; 4]) -> SMatrix<f64, R, C> {
     let mut out = SMatrix::<f64, R, C>::zeros();
     combine_into(w, x, &mut out);
@@ -500,13 +494,11 @@ impl Spectral {
     }
 
     /// The coefficients [c₁, s₁, c₂, s₂] of one step matrix in the basis.
-    #[inline(always)]
     fn weights(p: [Pair; 2]) -> [f64; 4] {
         [p[0].c, p[0].s, p[1].c, p[1].s]
     }
 
     /// The two blocks' φ-functions for step size h.
-    #[inline(always)]
     fn phis(&self, h: f64) -> [BlockPhis; 2] {
         block_phis_pair(self.blocks, self.q_lo, h)
     }

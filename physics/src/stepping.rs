@@ -28,12 +28,16 @@ pub(crate) struct Car {
     metrics: RideMetrics,
     /// Time the metrics started (initialization).
     metrics_start: f64,
+    /// The RMS values of `metrics` (computed with them).
+    rms: [f64; METRICS],
     /// The step size rounding of the last step (derived, not state).
     rounding: CanonicalStep,
     /// [`static_load_scale`] of the parameters, for the tyre-load metric.
     load_scale: f64,
-    /// The outputs at t, if computed since anything they depend on changed.
-    y: Option<Output>,
+    /// The outputs at t, valid if `y_valid` (computed since anything they
+    /// depend on changed).
+    y: Output,
+    y_valid: bool,
 }
 
 impl Car {
@@ -47,19 +51,21 @@ impl Car {
             wk: WkFilter::new(),
             metrics: RideMetrics::default(),
             metrics_start: 0.0,
+            rms: [0.0; METRICS],
             rounding: CanonicalStep::default(),
             load_scale: static_load_scale(p.static_tire_load()),
-            y: None,
+            y: Output::zeros(),
+            y_valid: false,
         }
     }
 
     pub(crate) fn parameters_changed(&mut self, p: &Parameters) {
         self.load_scale = static_load_scale(p.static_tire_load());
-        self.y = None;
+        self.y_valid = false;
     }
 
     pub(crate) fn road_changed(&mut self) {
-        self.y = None;
+        self.y_valid = false;
     }
 }
 
@@ -137,6 +143,7 @@ pub const METRICS: usize = 4;
 
 impl Simulator {
     /// The state [y_A, v_A, y_R, v_R] as stepped or set.
+    #[inline]
     pub fn state(&self) -> &State {
         &self.car.x
     }
@@ -144,10 +151,12 @@ impl Simulator {
     /// The state the model uses: x, with an external body's states taken
     /// from its inputs (in Model Exchange the solver's values for them are
     /// not the body's).
+    #[inline]
     pub fn model_state(&self) -> State {
         self.body_followed(self.car.x, &self.car.u)
     }
 
+    #[inline]
     fn body_followed(&self, mut x: State, u: &Input) -> State {
         if self.parameters().body_external {
             follow_body(&mut x, u);
@@ -156,47 +165,55 @@ impl Simulator {
     }
 
     /// Set the state (kept as set; an external body's are read from its inputs).
+    #[inline]
     pub fn set_state(&mut self, x: &State) {
         self.car.x = *x;
-        self.car.y = None;
+        self.car.y_valid = false;
     }
 
     /// The contact mode.
+    #[inline]
     pub fn mode(&self) -> Mode {
         self.car.mode
     }
 
     /// The time of the state and the inputs.
+    #[inline]
     pub fn time(&self) -> f64 {
         self.car.t
     }
 
     /// Set the time (Model Exchange).
+    #[inline]
     pub fn set_time(&mut self, t: f64) {
         self.car.t = t;
-        self.car.y = None;
+        self.car.y_valid = false;
     }
 
     /// The external inputs [y_S, F_A, y_B, v_B].
+    #[inline]
     pub fn inputs(&self) -> &Input {
         &self.car.u
     }
 
     /// The inputs' slopes (first-order hold).
+    #[inline]
     pub fn input_slopes(&self) -> &Input {
         &self.car.du
     }
 
     /// Set input `i`.
+    #[inline]
     pub fn set_input(&mut self, i: usize, value: f64) {
         self.car.u[i] = value;
-        self.car.y = None;
+        self.car.y_valid = false;
     }
 
     /// Set the slope of input `i`; it follows its ramp until set again.
+    #[inline]
     pub fn set_input_slope(&mut self, i: usize, value: f64) {
         self.car.du[i] = value;
-        self.car.y = None;
+        self.car.y_valid = false;
     }
 
     /// Switch a flag. A held body, or one no longer external, is put at
@@ -235,8 +252,9 @@ impl Simulator {
         let car = &mut self.car;
         (car.x, car.mode, car.t, car.u, car.du) = (*x, mode, t, *u, *du);
         car.metrics = metrics.clone();
+        car.rms = metrics.rms_all();
         car.metrics_start = metrics_start;
-        car.y = None;
+        car.y_valid = false;
         self.set_road_clock(clock, mode);
     }
 
@@ -245,27 +263,28 @@ impl Simulator {
     pub fn initialize(&mut self) {
         let road = self.road_now();
         self.car.mode = self.initial_mode(&self.model_state(), road);
-        self.car.y = None;
-        let first = sample_of(&self.outputs());
+        self.car.y_valid = false;
+        let first = sample_of(self.outputs());
         self.car.metrics = RideMetrics::start(first);
+        self.car.rms = self.car.metrics.rms_all();
         self.car.metrics_start = self.car.t;
     }
 
     /// The outputs now (computed once after a step or a change).
-    pub fn outputs(&mut self) -> Output {
-        if let Some(y) = self.car.y {
-            return y;
+    #[inline]
+    pub fn outputs(&mut self) -> &Output {
+        if !self.car.y_valid {
+            let c = &self.car;
+            let x = self.model_state();
+            self.car.y = if self.is_linear() {
+                // No profile: the total input is u itself.
+                self.model(Mode::LINEAR).output(&x, &c.u, &c.du)
+            } else {
+                self.output(c.mode, &x, &c.u, &c.du, c.t, c.t)
+            };
+            self.car.y_valid = true;
         }
-        let c = &self.car;
-        let x = self.model_state();
-        let y = if self.is_linear() {
-            // No profile: the total input is u itself.
-            self.model(Mode::LINEAR).output(&x, &c.u, &c.du)
-        } else {
-            self.output(c.mode, &x, &c.u, &c.du, c.t, c.t)
-        };
-        self.car.y = Some(y);
-        y
+        &self.car.y
     }
 
     /// Road plus y_S, and its slope, at the current time.
@@ -278,6 +297,7 @@ impl Simulator {
     /// y_road: y_S plus the built-in profile (+ 0.0 without one, as the sum
     /// with the road gives); on a piece with sinusoids evaluated directly, a
     /// function of t alone whatever steps led there.
+    #[inline]
     pub fn road_height(&self) -> f64 {
         let c = &self.car;
         if self.road().is_none() {
@@ -290,8 +310,9 @@ impl Simulator {
     }
 
     /// Ride metric `k` (see [`METRICS`]) so far.
+    #[inline]
     pub fn metric(&self, k: usize) -> f64 {
-        let rms = self.car.metrics.rms_all()[k];
+        let rms = self.car.rms[k];
         if k == 3 { rms * self.car.load_scale } else { rms }
     }
 
@@ -367,7 +388,7 @@ impl Simulator {
             }
         }
         self.car.mode = mode;
-        self.car.y = None;
+        self.car.y_valid = false;
         self.road().next_breakpoint(self.car.t, f64::INFINITY)
     }
 
@@ -378,10 +399,11 @@ impl Simulator {
         let t0 = self.car.metrics_start + self.car.metrics.time;
         let h = self.car.t - t0;
         if h > 0.0 {
-            let next = sample_of(&self.outputs());
+            let next = sample_of(self.outputs());
             // Non-finite (absurd states from the master): the metrics stay as they were.
             let car = &mut self.car;
             let _ = car.metrics.add(&car.wk, h, t0, next);
+            car.rms = car.metrics.rms_all();
         }
         let (g, rates) = self.guards_and_rates();
         (0..g.len()).find(|&k| g[k] < 0.0 && rates[k] <= 0.0).map(|k| (k, g[k]))
@@ -543,7 +565,8 @@ impl Simulator {
             follow_body(&mut car.x, &car.u);
         }
         car.t = t + h;
-        car.y = Some(*y);
+        (car.y, car.y_valid) = (*y, true);
+        car.rms = car.metrics.rms_all();
         Ok(())
     }
 }
@@ -690,7 +713,7 @@ mod tests {
         for k in 0..5 {
             sim.do_step(k as f64 * 1e-3, 1e-3, &mut quiet).unwrap();
         }
-        let (x, t, y, clock) = (*sim.state(), sim.time(), sim.outputs(), sim.road_clock());
+        let (x, t, y, clock) = (*sim.state(), sim.time(), *sim.outputs(), sim.road_clock());
         let err = sim.do_step(t, 1e5, &mut quiet).unwrap_err();
         assert!(matches!(err, StepError::Solver(SolverError::TooManySubSteps(_))), "{err}");
         assert_eq!((*sim.state(), sim.time(), sim.road_clock()), (x, t, clock));
@@ -733,7 +756,7 @@ mod tests {
             s
         };
         let (mut s0, mut s1, mut s2) = (at(0.0), at(d), at(2.0 * d));
-        let (y0, y1, y2) = (s0.outputs(), s1.outputs(), s2.outputs());
+        let (y0, y1, y2) = (*s0.outputs(), *s1.outputs(), *s2.outputs());
         for i in 0..crate::model::NY {
             let rate = (y2[i] - y0[i]) / (2.0 * d);
             let acc = (y2[i] - 2.0 * y1[i] + y0[i]) / (d * d);
