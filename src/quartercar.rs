@@ -8,12 +8,11 @@
 
 use crate::fmi::{Causality, Log, Model, Phase, Severity, no_variable};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar, same_name};
-use crate::physics::metrics::{RideMetrics, WkFilter};
-use crate::physics::model::{NU, NX, Stop, inp, out, st};
+use crate::physics::model::{NX, inp, out, st};
 use crate::physics::{
-    Flag, Input, Mode, Note, Param, ParamError, Parameters, Road, RoadClock, RoadParams, RoadType, Simulator, State,
+    Extra, Flag, Known, Note, Param, ParamError, Parameters, Road, RoadParams, RoadReal, RoadType, Simulator, State,
+    Unknown,
 };
-use serde::{Deserialize, Serialize};
 
 /// Nominal magnitudes of [y_A, v_A, y_R, v_R] for Model Exchange solvers
 /// (fmpy's CVode uses rtol·nominal as the absolute tolerance): road
@@ -30,114 +29,8 @@ pub struct QuarterCar {
     sim: Simulator,
 }
 
-/// What an FMU state holds of the model. The simulator's caches are derived
-/// and rebuilt, bit-identically.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Snapshot {
-    /// Parameters.
-    pub params: Parameters,
-    /// Road parameters.
-    pub road: RoadParams,
-    /// State [y_A, v_A, y_R, v_R].
-    pub x: [f64; 4],
-    /// Contact mode.
-    pub mode: Mode,
-    /// Time of x and u.
-    pub t: f64,
-    /// Inputs [y_S, F_A, y_B, v_B].
-    pub u: [f64; NU],
-    /// Input slopes [ẏ_S, Ḟ_A, ẏ_B, v̇_B].
-    pub du: [f64; NU],
-    /// Ride metrics so far.
-    pub metrics: RideMetrics,
-    /// Time the metrics started.
-    pub metrics_start: f64,
-    /// Where the road's phasors are (they are rebuilt from it bit for bit;
-    /// None: there are none).
-    #[serde(default)]
-    pub road_clock: Option<RoadClock>,
-}
-
-/// The outputs besides y, by their index in `QuarterCar::rest`: y_road,
-/// then the ride metrics in the order of [`RideMetrics::rms_all`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Rest {
-    YRoad,
-    RmsBodyAcceleration,
-    Aw,
-    RmsTravel,
-    RmsTireLoad,
-}
-
-impl Rest {
-    const ALL: [Self; 5] = [Self::YRoad, Self::RmsBodyAcceleration, Self::Aw, Self::RmsTravel, Self::RmsTireLoad];
-
-    const fn name(self) -> &'static str {
-        match self {
-            Self::YRoad => "y_road",
-            Self::RmsBodyAcceleration => "rmsBodyAcceleration",
-            Self::Aw => "a_w",
-            Self::RmsTravel => "rmsSuspensionTravel",
-            Self::RmsTireLoad => "rmsDynamicTireLoad",
-        }
-    }
-
-    /// Index k of [`RideMetrics::rms_all`] for a metric.
-    const fn metric(self) -> Option<usize> {
-        match self {
-            Self::YRoad => None,
-            m => Some(m as usize - 1),
-        }
-    }
-}
-
-/// The road parameters held in Real variables.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum RoadReal {
-    Height,
-    Length,
-    Start,
-    Frequency,
-    Speed,
-    Waviness,
-}
-
-impl RoadReal {
-    const ALL: [Self; 6] = [Self::Height, Self::Length, Self::Start, Self::Frequency, Self::Speed, Self::Waviness];
-
-    const fn name(self) -> &'static str {
-        match self {
-            Self::Height => "roadHeight",
-            Self::Length => "roadLength",
-            Self::Start => "roadStart",
-            Self::Frequency => "roadFrequency",
-            Self::Speed => "v",
-            Self::Waviness => "w",
-        }
-    }
-
-    fn get(self, r: &RoadParams) -> f64 {
-        match self {
-            Self::Height => r.height,
-            Self::Length => r.length,
-            Self::Start => r.start,
-            Self::Frequency => r.frequency,
-            Self::Speed => r.v,
-            Self::Waviness => r.w,
-        }
-    }
-
-    fn slot(self, r: &mut RoadParams) -> &mut f64 {
-        match self {
-            Self::Height => &mut r.height,
-            Self::Length => &mut r.length,
-            Self::Start => &mut r.start,
-            Self::Frequency => &mut r.frequency,
-            Self::Speed => &mut r.v,
-            Self::Waviness => &mut r.w,
-        }
-    }
-}
+/// What an FMU state holds of the model.
+pub use crate::physics::Saved as Snapshot;
 
 /// A Real variable as the physics sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -148,7 +41,7 @@ enum Role {
     Input(usize),
     /// Index into [`Output`].
     Output(usize),
-    Rest(Rest),
+    Extra(Extra),
     /// Index into [`State`] of the state it is the derivative of.
     Derivative(usize),
 }
@@ -193,9 +86,9 @@ const fn role_of(var: RealVar) -> Role {
             None => {
                 let mut found = None;
                 let mut i = 0;
-                while i < Rest::ALL.len() {
-                    if same_name(Rest::ALL[i].name(), name) {
-                        found = Some(Role::Rest(Rest::ALL[i]));
+                while i < Extra::ALL.len() {
+                    if same_name(Extra::ALL[i].name(), name) {
+                        found = Some(Role::Extra(Extra::ALL[i]));
                     }
                     i += 1;
                 }
@@ -452,69 +345,19 @@ impl Model for QuarterCar {
     }
 
     fn snapshot(&self) -> Snapshot {
-        let (metrics, metrics_start) = self.sim.metrics();
-        Snapshot {
-            params: *self.sim.parameters(),
-            road: self.road,
-            x: (*self.sim.state()).into(),
-            mode: self.sim.mode(),
-            t: self.sim.time(),
-            u: (*self.sim.inputs()).into(),
-            du: (*self.sim.input_slopes()).into(),
-            metrics: metrics.clone(),
-            metrics_start,
-            road_clock: self.sim.road_clock(),
-        }
+        self.sim.save(self.road)
     }
+
     fn check_snapshot(s: &Snapshot, initialized: bool) -> Result<(), String> {
-        let invalid = |e: String| format!("the FMU state is invalid: {e}");
-        s.params.validate().map_err(|e| invalid(e.to_string()))?;
-        s.road.check_values().map_err(invalid)?;
-        // Before initialization ends the combination may still be incomplete
-        // (it is refused at fmi2ExitInitializationMode, as when set).
-        if initialized {
-            Road::new(s.road).map_err(invalid)?;
-        }
-        let m = &s.metrics;
-        let finite = s.x.iter().chain(&s.u).chain(&s.du).chain([&s.t, &s.metrics_start, &m.time, &m.a_w_last]);
-        if !finite.chain(&m.integrals).chain(&m.wk_shifted.0).chain([&m.wk_shift_h]).all(|v| v.is_finite()) {
-            return Err(invalid("non-finite state, input, time or ride metric".into()));
-        }
-        // The first sample is the outputs at initialization, which an extreme
-        // input can overflow; a step never samples a non-finite value.
-        let last = [m.last.a_body, m.last.travel, m.last.tire_force];
-        if m.time > 0.0 && !last.iter().all(|v| v.is_finite()) {
-            return Err(invalid(format!("non-finite ride metric sample {last:?} after {} s", m.time)));
-        }
-        if s.road_clock.is_some_and(|c| !c.is_valid()) {
-            return Err(invalid("impossible road phasor clock".into()));
-        }
-        // The filter's shift must be a step size the filter can be discretized for.
-        if m.wk_shift_h < 0.0 || m.filter_state(&WkFilter::new()).is_none() {
-            return Err(invalid(format!("Wk filter shift for h = {} is impossible", m.wk_shift_h)));
-        }
-        // The RMS values divide by the elapsed time (a step this short is refused).
-        if m.time < 0.0 || (m.time > 0.0 && !(1.0 / m.time).is_finite()) {
-            return Err(invalid(format!("ride metrics over {} s are impossible", m.time)));
-        }
-        // A mode the parameters cannot reach would be stepped by the wrong model.
-        if (!s.params.tire_lift_off && !s.mode.contact) || (s.params.travel_limit <= 0.0 && s.mode.stop != Stop::Free) {
-            return Err(invalid(format!("contact mode {:?} is impossible with these parameters", s.mode)));
-        }
-        Ok(())
+        s.check(initialized)
     }
 
     fn restore(&mut self, s: &Snapshot) {
-        // Bitwise, like set_real: -0.0 and 0.0 are different values to restore.
-        if !self.sim.parameters().bit_identical(&s.params) {
-            self.sim.set_parameters(&s.params);
-        }
         if !self.road.bit_identical(&s.road) {
             self.road = s.road;
             self.road_changed();
         }
-        let (x, u, du) = (State::from(s.x), Input::from(s.u), Input::from(s.du));
-        self.sim.restore(&x, s.mode, s.t, (&u, &du), &s.metrics, s.metrics_start, s.road_clock.as_ref());
+        self.sim.restore_saved(s);
     }
 
     fn describe_vr(vr: u32) -> Option<(&'static str, &'static str)> {
@@ -528,8 +371,8 @@ impl Model for QuarterCar {
             Role::Road(r) => r.get(&self.road),
             Role::Input(i) => self.sim.inputs()[i],
             Role::Output(i) => self.sim.outputs()[i],
-            Role::Rest(Rest::YRoad) => self.sim.road_height(),
-            Role::Rest(m) => self.sim.metric(m.metric()?),
+            Role::Extra(Extra::YRoad) => self.sim.road_height(),
+            Role::Extra(m) => self.sim.metric(m.metric()?),
             Role::Derivative(i) => self.sim.derivatives()[i],
         })
     }
@@ -546,7 +389,7 @@ impl Model for QuarterCar {
             Role::Parameter(p) => self.set_parameter(p, value),
             Role::Road(r) => self.set_road_parameter(r, value),
             Role::Input(i) => self.sim.set_input(i, value),
-            Role::Output(_) | Role::Rest(_) | Role::Derivative(_) => {}
+            Role::Output(_) | Role::Extra(_) | Role::Derivative(_) => {}
         }
     }
     fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
@@ -633,50 +476,29 @@ impl Model for QuarterCar {
     fn get_output_derivative(&mut self, vr: u32, order: i32) -> Result<f64, String> {
         let var = real(vr)?;
         match role(var) {
-            Role::Rest(Rest::YRoad) => Ok(self.sim.road_height_derivative(derivative_order(var, order)?)),
-            Role::Rest(m) => Ok(self.sim.metric_derivative(m.metric().unwrap_or(0), derivative_order(var, order)?)),
+            Role::Extra(Extra::YRoad) => Ok(self.sim.road_height_derivative(derivative_order(var, order)?)),
+            Role::Extra(m) => Ok(self.sim.metric_derivative(m.metric().unwrap_or(0), derivative_order(var, order)?)),
             Role::Output(i) => Ok(self.sim.output_derivative(i, derivative_order(var, order)?)),
             _ => Err(format!("{} is not a continuous output", var.name())),
         }
     }
 
     fn partial_derivative(&mut self, unknown: u32, known: u32) -> Result<f64, String> {
-        let ss = self.sim.model(self.sim.mode());
         let known_var = real(known)?;
-        enum Known {
-            Input(usize),
-            State(usize),
-        }
-        let external = self.sim.parameters().body_external;
         let known = match (role(known_var), state_index(known_var)) {
-            // An external body's inputs act through the body states they set;
-            // those states, set by the inputs, are no independent knowns.
-            (Role::Input(inp::Y_B), _) if external => Known::State(st::Y_A),
-            (Role::Input(inp::V_B), _) if external => Known::State(st::V_A),
             (Role::Input(j), _) => Known::Input(j),
             (_, Some(j)) => Known::State(j),
             _ => return Err(format!("{} is not a known (an input or a continuous state)", known_var.name())),
         };
         let unknown_var = real(unknown)?;
-        let unknown_role = role(unknown_var);
-        if external && matches!(state_index(known_var), Some(st::Y_A | st::V_A)) {
-            return match unknown_role {
-                Role::Output(_) | Role::Rest(_) | Role::Derivative(_) => Ok(0.0),
-                _ => Err(format!("{} is not an unknown (an output or a state derivative)", unknown_var.name())),
-            };
-        }
-        // Linear within the contact mode: the partials are the entries of A, B, C, D.
-        Ok(match (unknown_role, known) {
-            (Role::Output(i), Known::State(j)) => ss.c[(i, j)],
-            (Role::Output(i), Known::Input(j)) => ss.d[(i, j)],
-            (Role::Rest(Rest::YRoad), Known::Input(j)) => f64::from(j == inp::Y_S),
-            (Role::Rest(Rest::YRoad), Known::State(_)) => 0.0,
-            // Accumulated over the past: no instantaneous dependence.
-            (Role::Rest(_), _) => 0.0,
-            (Role::Derivative(i), Known::State(j)) => ss.a[(i, j)],
-            (Role::Derivative(i), Known::Input(j)) => ss.b[(i, j)],
+        let unknown = match role(unknown_var) {
+            Role::Output(i) => Unknown::Output(i),
+            Role::Extra(Extra::YRoad) => Unknown::RoadHeight,
+            Role::Extra(_) => Unknown::Metric,
+            Role::Derivative(i) => Unknown::Derivative(i),
             _ => return Err(format!("{} is not an unknown (an output or a state derivative)", unknown_var.name())),
-        })
+        };
+        Ok(self.sim.partial(unknown, known))
     }
 
     fn set_time(&mut self, t: f64) {
@@ -757,7 +579,7 @@ mod tests {
                 Role::Road(r) => r.name().to_string(),
                 Role::Input(i) => inp::NAMES[i].to_string(),
                 Role::Output(i) => out::NAMES[i].to_string(),
-                Role::Rest(r) => r.name().to_string(),
+                Role::Extra(r) => r.name().to_string(),
                 Role::Derivative(i) => format!("der({})", st::NAMES[i]),
             };
             assert_eq!(name, var.name());

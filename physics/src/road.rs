@@ -95,6 +95,64 @@ impl Default for RoadParams {
     }
 }
 
+/// The Real road parameters, by their public names.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RoadReal {
+    /// `height`.
+    Height,
+    /// `length`.
+    Length,
+    /// `start`.
+    Start,
+    /// `frequency`.
+    Frequency,
+    /// `v`.
+    Speed,
+    /// `w`.
+    Waviness,
+}
+
+impl RoadReal {
+    /// Every one, in order.
+    pub const ALL: [Self; 6] = [Self::Height, Self::Length, Self::Start, Self::Frequency, Self::Speed, Self::Waviness];
+
+    /// Its public name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Height => "roadHeight",
+            Self::Length => "roadLength",
+            Self::Start => "roadStart",
+            Self::Frequency => "roadFrequency",
+            Self::Speed => "v",
+            Self::Waviness => "w",
+        }
+    }
+
+    /// Its value in `r`.
+    pub fn get(self, r: &RoadParams) -> f64 {
+        match self {
+            Self::Height => r.height,
+            Self::Length => r.length,
+            Self::Start => r.start,
+            Self::Frequency => r.frequency,
+            Self::Speed => r.v,
+            Self::Waviness => r.w,
+        }
+    }
+
+    /// Its field in `r`.
+    pub fn slot(self, r: &mut RoadParams) -> &mut f64 {
+        match self {
+            Self::Height => &mut r.height,
+            Self::Length => &mut r.length,
+            Self::Start => &mut r.start,
+            Self::Frequency => &mut r.frequency,
+            Self::Speed => &mut r.v,
+            Self::Waviness => &mut r.w,
+        }
+    }
+}
+
 /// a·b exactly, as the rounded product and its error (Dekker, without
 /// a fused multiply-add: the same bits on every platform).
 fn two_product(a: f64, b: f64) -> (f64, f64) {

@@ -137,6 +137,68 @@ fn follow_body(x: &mut State, u: &Input) {
     x[st::V_A] = u[inp::V_B];
 }
 
+/// The outputs besides the model's y, by their public names: y_road, then
+/// the ride metrics in the order of [`RideMetrics::rms_all`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Extra {
+    /// y_S plus the built-in road profile.
+    YRoad,
+    /// RMS body acceleration.
+    RmsBodyAcceleration,
+    /// The weighted RMS body acceleration a_w.
+    Aw,
+    /// RMS suspension travel.
+    RmsTravel,
+    /// RMS dynamic tyre load over the static load.
+    RmsTireLoad,
+}
+
+impl Extra {
+    /// Every one, in order.
+    pub const ALL: [Self; 5] = [Self::YRoad, Self::RmsBodyAcceleration, Self::Aw, Self::RmsTravel, Self::RmsTireLoad];
+
+    /// Its public name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::YRoad => "y_road",
+            Self::RmsBodyAcceleration => "rmsBodyAcceleration",
+            Self::Aw => "a_w",
+            Self::RmsTravel => "rmsSuspensionTravel",
+            Self::RmsTireLoad => "rmsDynamicTireLoad",
+        }
+    }
+
+    /// Index k of [`RideMetrics::rms_all`] for a metric.
+    pub const fn metric(self) -> Option<usize> {
+        match self {
+            Self::YRoad => None,
+            m => Some(m as usize - 1),
+        }
+    }
+}
+
+/// An unknown of the linearization at the current point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Unknown {
+    /// Output i.
+    Output(usize),
+    /// y_road.
+    RoadHeight,
+    /// A ride metric.
+    Metric,
+    /// The derivative of state i.
+    Derivative(usize),
+}
+
+/// A known of the linearization.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Known {
+    /// Input i.
+    Input(usize),
+    /// State i.
+    State(usize),
+}
+
 /// The ride metrics by index: 0 RMS a_A, 1 a_w, 2 RMS travel, 3 RMS dynamic
 /// tyre load over the static load.
 pub const METRICS: usize = 4;
@@ -359,6 +421,29 @@ impl Simulator {
     pub fn derivatives(&self) -> State {
         let c = &self.car;
         self.derivative(c.mode, &self.model_state(), &c.u, &c.du, c.t, c.t)
+    }
+
+    /// ∂unknown/∂known now: linear within the contact mode, the entries of
+    /// A, B, C, D. An external body's inputs act through the body states
+    /// they set; those states, set by the inputs, are no independent knowns.
+    pub fn partial(&self, unknown: Unknown, known: Known) -> f64 {
+        let ss = self.model(self.car.mode);
+        let known = match known {
+            Known::Input(inp::Y_B) if self.parameters().body_external => Known::State(st::Y_A),
+            Known::Input(inp::V_B) if self.parameters().body_external => Known::State(st::V_A),
+            Known::State(st::Y_A | st::V_A) if self.parameters().body_external => return 0.0,
+            k => k,
+        };
+        match (unknown, known) {
+            (Unknown::Output(i), Known::State(j)) => ss.c[(i, j)],
+            (Unknown::Output(i), Known::Input(j)) => ss.d[(i, j)],
+            (Unknown::RoadHeight, Known::Input(j)) => f64::from(j == inp::Y_S),
+            (Unknown::RoadHeight, Known::State(_)) => 0.0,
+            // Accumulated over the past: no instantaneous dependence.
+            (Unknown::Metric, _) => 0.0,
+            (Unknown::Derivative(i), Known::State(j)) => ss.a[(i, j)],
+            (Unknown::Derivative(i), Known::Input(j)) => ss.b[(i, j)],
+        }
     }
 
     /// The event indicators (the guards of the mode) now.
