@@ -392,6 +392,7 @@ impl Model for QuarterCar {
             Role::Output(_) | Role::Extra(_) | Role::Derivative(_) => {}
         }
     }
+
     fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
         match IntegerVar::from_vr(vr) {
             Some(IntegerVar::roadType) => Ok(self.road.kind as i32),
