@@ -170,10 +170,11 @@ const NATIVE_ONLY_TESTS: &[(&str, &str)] = &[
 ];
 
 /// Unit tests of the workspace's libraries (the package, its lib target's
-/// name; fmu-model has none), run there too: the physics with the contact modes, the corner, the
-/// road and the discretization, Skyhook, Body, both FMI layers, the instance
-/// registry (its two-thread tests, on each platform).
+/// name; fmu-model has none), run there too: the physics with the contact modes, the road, the
+/// discretization and the stepping, the QuarterCar binding with the corner, Skyhook, Body, both
+/// FMI layers, the instance registry (its two-thread tests, on each platform).
 const EMULATED_UNIT_TESTS: &[(&str, &str)] = &[
+    ("quartercar-physics", "quartercar_physics"),
     ("quartercar", "quartercar"),
     ("skyhook", "skyhook"),
     ("body", "body"),
