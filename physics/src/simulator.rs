@@ -27,6 +27,7 @@ use super::params::Parameters;
 use super::phasor::{RoadClock, RoadPhasors};
 use super::road::{Piece, Road, Sum};
 use super::solver::{Discretization, Solver, SolverError};
+use super::stepping::Car;
 use nalgebra::{Complex, SMatrix, SVector};
 
 /// Switching functions are evaluated at least this often \[s\].
@@ -69,7 +70,8 @@ struct ModeData {
     phasors: Vec<CVec>,
 }
 
-/// The model with its road and contact modes.
+/// The model with its road and contact modes, and the car it steps (see
+/// [`super::stepping`]).
 #[derive(Clone, Debug)]
 pub struct Simulator {
     params: Parameters,
@@ -79,6 +81,8 @@ pub struct Simulator {
     phasors: RoadPhasors,
     /// Evaluate every sinusoid directly at every time (the reference).
     direct: bool,
+    /// State, inputs, time and ride metrics.
+    pub(crate) car: Car,
 }
 
 /// What happened in a step.
@@ -93,7 +97,7 @@ impl Simulator {
     pub fn new(params: &Parameters, road: Road) -> Self {
         let modes = Self::build(params, &road);
         let phasors = Self::phasors_of(&road, &modes);
-        Self { params: *params, road, modes, phasors, direct: false }
+        Self { params: *params, road, modes, phasors, direct: false, car: Car::new(params) }
     }
 
     fn rebuild(&mut self) {
@@ -154,12 +158,14 @@ impl Simulator {
     /// New parameters: rebuild every mode.
     pub fn set_parameters(&mut self, p: &Parameters) {
         self.params = *p;
+        self.car.parameters_changed(p);
         self.rebuild();
     }
 
     /// New road: rebuild the particular solutions.
     pub fn set_road(&mut self, road: Road) {
         self.road = road;
+        self.car.road_changed();
         self.rebuild();
     }
 
@@ -679,8 +685,8 @@ fn cubic_minimum((g0, r0): (f64, f64), (g1, r1): (f64, f64), d: f64) -> (f64, f6
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::phasor::MAX_CHAIN;
-    use crate::physics::road::{RoadParams, RoadType};
+    use crate::phasor::MAX_CHAIN;
+    use crate::road::{RoadParams, RoadType};
 
     fn bump(lift_off: bool) -> (Parameters, Road) {
         let p = Parameters { tire_lift_off: lift_off, ..Parameters::default() };
@@ -828,7 +834,7 @@ mod tests {
             sim.step(&mut x, &mut m, &Input::zeros(), &Input::zeros(), t, 5e-4).unwrap();
             t = (k + 1) as f64 * 5e-4;
             let y = sim.output(m, &x, &Input::zeros(), &Input::zeros(), 0.0, t);
-            min_total = min_total.min(p.static_tire_load() + y[crate::physics::model::out::TIRE_FORCE]);
+            min_total = min_total.min(p.static_tire_load() + y[crate::model::out::TIRE_FORCE]);
         }
         assert!(min_total >= -1e-6, "total tyre force {min_total}");
         // Without lift-off the same bump pulls on the road.
@@ -840,7 +846,7 @@ mod tests {
             sim.step(&mut x, &mut m, &Input::zeros(), &Input::zeros(), t, 5e-4).unwrap();
             t = (k + 1) as f64 * 5e-4;
             let y = sim.output(m, &x, &Input::zeros(), &Input::zeros(), 0.0, t);
-            min_linear = min_linear.min(p.static_tire_load() + y[crate::physics::model::out::TIRE_FORCE]);
+            min_linear = min_linear.min(p.static_tire_load() + y[crate::model::out::TIRE_FORCE]);
         }
         assert!(min_linear < -100.0, "the linear tyre must pull: {min_linear}");
     }
