@@ -4,6 +4,9 @@
 //!   [`platforms::PLATFORMS`] (`--native`: the host's only) and package
 //!   every FMU of `fmus.toml` as `target/fmu/<name>.fmu` (and the FMI 3.0
 //!   FMUs in `target/fmu/fmi3/`).
+//! * `model-structure` — write the ModelStructure (`Outputs`, `Derivatives`,
+//!   `InitialUnknowns`) of `modelDescription.xml` from the physics; `fmu`
+//!   refuses an XML whose lists differ from them.
 //! * `add-binary` — put a binary built elsewhere (macOS) into an existing FMU.
 //! * `demo` — build the FMU, set up `.venv`, and run `scripts/demo.py`, which
 //!   simulates a few cases with FMPy and writes CSVs and plots to `target/demo/`.
@@ -26,6 +29,7 @@ mod bench;
 mod cross_check;
 mod docs;
 mod fmi3_xml;
+mod model_structure;
 mod platforms;
 mod ssp;
 mod sweep;
@@ -51,6 +55,7 @@ usage: cargo xtask <command>
 commands:
   fmu    build the release libraries (linux64, win64, aarch64-linux) and write the FMUs of fmus.toml
          to target/fmu/*.fmu and target/fmu/fmi3/*.fmu ([--native]: linux64 only)
+  model-structure  write the ModelStructure of modelDescription.xml from the physics (fmu refuses it stale)
   add-binary  put a binary into an existing FMU: --fmu FMU --platform PLATFORM --lib LIBRARY [--out FMU]
   demo   build the FMU, set up .venv, run scripts/demo.py (output in target/demo)
   test   fmt check, clippy, FMU, cargo test, emulated platforms, Python tests (what CI runs;
@@ -60,7 +65,8 @@ commands:
   ssp    build the FMUs and write the SSP 1.0 systems to target/ssp (ActiveSuspension, ActiveSuspensionFMI3,
          HalfCarHeave, FullVehicle, FullVehicleFMI3, ActiveFullVehicle, FullVehicleBump)
   sweep  parameter study on Dask, results and carpet plot in target/sweep ([--scheduler ADDRESS] [--grid NAME=SPEC ...]; --help)
-  bench  C-ABI benchmark of the release .so and fmpy end-to-end timing ([--quick] [--baseline OLD.so]; not part of test)
+  bench  benchmarks, not part of test: the C-ABI harness, the road master, the end-to-end runs against their flat
+         twins, fmpy's FMU share ([--quick] [--baseline OLD.so] [--only c-abi,road-master,end-to-end,fmpy])
   help   show this message";
 
 /// Errors are messages for the developer; `main` prints them and exits non-zero.
@@ -74,6 +80,7 @@ fn main() -> ExitCode {
             Workspace::locate().and_then(|ws| build_fmu_for(&ws, &platforms::selected(true)).map(|_| ()))
         }
         ["add-binary", rest @ ..] => platforms::add_binary_command(rest),
+        ["model-structure"] => Workspace::locate().and_then(|ws| model_structure::command(&ws.model_description())),
         ["demo"] => Workspace::locate().and_then(|ws| demo(&ws)),
         ["test"] => Workspace::locate().and_then(|ws| test(&ws, None)),
         ["test", "--only", step] => Workspace::locate().and_then(|ws| test(&ws, Some(step))),
@@ -135,6 +142,11 @@ impl Workspace {
     /// The release build of a package's cdylib, as cargo names it on Linux.
     fn release_library_of(&self, crate_name: &str) -> PathBuf {
         self.target.join("release").join(format!("lib{}.so", crate_name.replace('-', "_")))
+    }
+
+    /// QuarterCar's modelDescription.xml.
+    fn model_description(&self) -> PathBuf {
+        self.root.join("modelDescription.xml")
     }
 
     /// The packaged FMU.
@@ -231,6 +243,8 @@ fn build_fmu(ws: &Workspace) -> Result<PathBuf> {
 
 /// [`build_fmu`] for the given platforms.
 fn build_fmu_for(ws: &Workspace, targets: &[&platforms::Platform]) -> Result<PathBuf> {
+    let xml = read(&ws.model_description())?;
+    model_structure::check(&String::from_utf8_lossy(&xml))?;
     let mut build = cargo();
     build.args(["build", "--release"]);
     for spec in ws.fmus.packaged() {

@@ -171,10 +171,17 @@ const NATIVE_ONLY_TESTS: &[(&str, &str)] = &[
 
 /// Unit tests of the workspace's libraries (the package, its lib target's
 /// name; the model trait and the FMI 3.0 layer have none), run there too: the physics with the
-/// contact modes, the corner, the road and the discretization, Skyhook, Body, the FMI core with the
-/// instance registry (its two-thread tests, on each platform), the FMI 2.0 layer's resource URIs.
-const EMULATED_UNIT_TESTS: &[(&str, &str)] =
-    &[("quartercar", "quartercar"), ("skyhook", "skyhook"), ("body", "body"), ("fmi-core", "fmi_core")];
+/// contact modes, the road, the discretization and the stepping, the QuarterCar binding with the
+/// corner, Skyhook, Body, the FMI core with the instance registry (its two-thread tests, on each
+/// platform), the FMI 2.0 layer's resource URIs.
+const EMULATED_UNIT_TESTS: &[(&str, &str)] = &[
+    ("quartercar-physics", "quartercar_physics"),
+    ("quartercar", "quartercar"),
+    ("skyhook", "skyhook"),
+    ("body", "body"),
+    ("fmi-core", "fmi_core"),
+    ("fmi2", "fmi2"),
+];
 
 /// Random call sequences per FMU in the emulated conformance suite
 /// (`CONFORMANCE_SEQUENCES`; the native run does more, see tests/conformance/random).
