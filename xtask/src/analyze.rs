@@ -12,8 +12,8 @@
 //! With `--seed` and no `--set` the text names each of the seed report's
 //! statements next to the computed result, and where the report is wrong.
 
-use quartercar::physics::analysis::{self, LinearSystem, STEP_GRID, StepScan};
-use quartercar::physics::{NU, NX, NY, Param, Parameters, StateSpace};
+use quartercar_physics::analysis::{self, LinearSystem, STEP_GRID, StepScan};
+use quartercar_physics::{NU, NX, NY, Param, Parameters, StateSpace};
 use serde_json::{Value, json};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -33,8 +33,8 @@ const DEFAULT_OMEGAS: [f64; 3] = [1.0, 50.0, 100.0];
 const BAND: f64 = 0.02;
 
 const STATES: [&str; NX] = ["y_A", "v_A", "y_R", "v_R"];
-const INPUTS: [&str; NU] = quartercar::physics::model::inp::NAMES;
-const OUTPUTS: [&str; NY] = quartercar::physics::model::out::NAMES;
+const INPUTS: [&str; NU] = quartercar_physics::model::inp::NAMES;
+const OUTPUTS: [&str; NY] = quartercar_physics::model::out::NAMES;
 
 /// `cargo xtask analyze ARGS`: print the report.
 pub fn run(args: &[&str]) -> Result<(), String> {
@@ -964,13 +964,13 @@ impl Analysis {
             "parameters": params,
             "linear_regime_only": p.is_nonlinear(),
             "full_model": {
-                "source": "quartercar::physics::StateSpace::new",
+                "source": "quartercar_physics::StateSpace::new",
                 "states": STATES, "inputs": INPUTS, "outputs": OUTPUTS,
                 "A": a, "B": b, "C": c, "D": d, "E": e, "F": f,
                 "eigenvalues": json_eigen(&self.full_eigenvalues),
             },
             "analysed_system": {
-                "source": "quartercar::physics::analysis::LinearSystem::road_to_position",
+                "source": "quartercar_physics::analysis::LinearSystem::road_to_position",
                 "input": "y_S", "output": self.sys_output, "states": self.sys_states,
                 "A": sa, "B": sb, "C": sc, "D": sd, "E": self.rate.0, "F": self.rate.1,
             },
@@ -997,7 +997,7 @@ impl Analysis {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use quartercar::physics::analysis::step_metrics_1dof;
+    use quartercar_physics::analysis::step_metrics_1dof;
 
     fn json_report(args: &[&str]) -> Value {
         let mut a = args.to_vec();

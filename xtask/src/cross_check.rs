@@ -42,7 +42,7 @@ use std::process::Command;
 use zip::write::{SimpleFileOptions, ZipWriter};
 use zip::{CompressionMethod, ZipArchive};
 
-use super::{MODEL_IDENTIFIER, Result, Workspace, build_fmu, ensure_venv, run, write_file};
+use super::{Result, Workspace, build_fmu, ensure_venv, run, write_file};
 
 /// `{FMI_Version}` of the tree.
 const FMI_VERSION: &str = "2.0";
@@ -176,7 +176,7 @@ pub(crate) fn cross_check(ws: &Workspace) -> Result<PathBuf> {
 
     let packaged_xml = read_entry(&fmu, "modelDescription.xml")?;
     let platforms = fmu_platforms(&fmu)?;
-    let fmu3 = super::fmi3_xml::fmu3_path(ws, MODEL_IDENTIFIER);
+    let fmu3 = super::fmi3_xml::fmu3_path(ws, &ws.model_identifier);
     let platforms3 = fmu_platforms(&fmu3)?;
     let mut spec = String::from("{\n  \"models\": [\n");
     for (index, model) in MODELS.iter().enumerate() {
@@ -195,7 +195,10 @@ pub(crate) fn cross_check(ws: &Workspace) -> Result<PathBuf> {
                 fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
                 copy_fmu_with_model_description(&fmu, &dir.join(format!("{}.fmu", model.name)), &xml)?;
                 write_file(&dir.join(format!("{}_ref.opt", model.name)), &ref_opt(model))?;
-                write_file(&dir.join("README.md"), &readme(model, fmi_type, platform, &platforms, &version))?;
+                write_file(
+                    &dir.join("README.md"),
+                    &readme(model, fmi_type, platform, &platforms, &version, &ws.model_identifier),
+                )?;
                 dirs.push(dir);
             }
         }
@@ -214,7 +217,8 @@ pub(crate) fn cross_check(ws: &Workspace) -> Result<PathBuf> {
                 fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
                 copy_fmu_with_model_description(&fmu3, &dir.join(format!("{}.fmu", model.name)), &xml3)?;
                 write_file(&dir.join(format!("{}_ref.opt", model.name)), &ref_opt(model))?;
-                let text = readme(model, fmi_type, platform, &platforms3, &version).replacen("FMI 2.0 ", "FMI 3.0 ", 1);
+                let text = readme(model, fmi_type, platform, &platforms3, &version, &ws.model_identifier)
+                    .replacen("FMI 2.0 ", "FMI 3.0 ", 1);
                 write_file(&dir.join("README.md"), &text)?;
                 dirs.push(dir);
             }
@@ -431,7 +435,14 @@ fn model_json(model: &Model, dirs: &[PathBuf]) -> String {
 }
 
 /// The model directory's README.md.
-fn readme(model: &Model, fmi_type: &str, platform: &str, platforms: &[String], version: &str) -> String {
+fn readme(
+    model: &Model,
+    fmi_type: &str,
+    platform: &str,
+    platforms: &[String],
+    version: &str,
+    model_identifier: &str,
+) -> String {
     let interface = if fmi_type == "cs" { "Co-Simulation" } else { "Model Exchange" };
     let starts = if model.start_values.is_empty() {
         "none: every parameter has the packaged default".to_owned()
@@ -450,7 +461,7 @@ fn readme(model: &Model, fmi_type: &str, platform: &str, platforms: &[String], v
          {about}\n\
          \n\
          - Parameters set in this copy's modelDescription.xml (start values; the binary and GUID are those \
-         of the packaged `{MODEL_IDENTIFIER}.fmu`): {starts}.\n\
+         of the packaged `{model_identifier}.fmu`): {starts}.\n\
          - Input (`{name}_in.csv`): {road}; `F_A = 0`. The road is sampled every StepSize and held; \
          each change is written as a repeated time point, so the linear interpolation of the Cross-Check \
          rules gives the held signal exactly.\n\

@@ -38,10 +38,6 @@ use fmu_build::manifest::{Fmu, Manifest};
 use zip::CompressionMethod;
 use zip::write::{SimpleFileOptions, ZipWriter};
 
-/// The FMU's `modelIdentifier`: names the archive and the shared library inside it.
-/// `fmu` checks that `modelDescription.xml` declares the same identifier.
-const MODEL_IDENTIFIER: &str = quartercar::md::MODEL_IDENTIFIER;
-
 /// The cargo package (and cdylib) that holds the model.
 const CRATE_NAME: &str = "quartercar";
 
@@ -111,6 +107,9 @@ struct Workspace {
     root: PathBuf,
     target: PathBuf,
     fmus: Manifest,
+    /// QuarterCar's `modelIdentifier`, the name of its `fmus.toml` entry:
+    /// names the archive and the shared library inside it.
+    model_identifier: String,
 }
 
 impl Workspace {
@@ -131,7 +130,12 @@ impl Workspace {
             },
         };
         let fmus = Manifest::read(&root)?;
-        Ok(Self { root, target, fmus })
+        let model_identifier = fmus
+            .packaged()
+            .find(|fmu| fmu.crate_name == CRATE_NAME)
+            .map(|fmu| fmu.name.clone())
+            .ok_or_else(|| format!("fmus.toml: no [[fmu]] entry of the crate {CRATE_NAME}"))?;
+        Ok(Self { root, target, fmus, model_identifier })
     }
 
     /// The release build of the QuarterCar cdylib, as cargo names it.
@@ -151,7 +155,7 @@ impl Workspace {
 
     /// The packaged FMU.
     fn fmu_path(&self) -> PathBuf {
-        self.packaged_fmu(MODEL_IDENTIFIER)
+        self.packaged_fmu(&self.model_identifier)
     }
 
     /// The packaged FMI 2.0 FMU of this name.
@@ -259,7 +263,7 @@ fn build_fmu_for(ws: &Workspace, targets: &[&platforms::Platform]) -> Result<Pat
             fmi3_xml::package_fmu3(ws, spec, targets)?;
         }
     }
-    platforms::report(ws, targets, MODEL_IDENTIFIER)?;
+    platforms::report(ws, targets, &ws.model_identifier)?;
     Ok(ws.fmu_path())
 }
 
@@ -459,7 +463,7 @@ fn test(ws: &Workspace, only: Option<&str>) -> Result<()> {
         Step {
             name: "emulated platforms",
             hint: None,
-            run: Box::new(|| platforms::emulated_tests(ws, &platforms::selected(false), MODEL_IDENTIFIER)),
+            run: Box::new(|| platforms::emulated_tests(ws, &platforms::selected(false), &ws.model_identifier)),
         },
         Step { name: "system packages", hint: None, run: Box::new(ensure_system_packages) },
         Step { name: "Python environment", hint: None, run: Box::new(|| ensure_venv(ws)) },

@@ -34,8 +34,8 @@
 
 use super::Result;
 use super::fmi3_xml::{self, Element};
-use quartercar::physics::model::{inp, out};
-use quartercar::physics::{Flag, Input, Mode, NU, NX, Param, Parameters, Road, Simulator, State, StateSpace};
+use quartercar_physics::model::{inp, out};
+use quartercar_physics::{Flag, Input, Mode, NU, NX, Param, Parameters, Road, Simulator, State, StateSpace};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -252,7 +252,7 @@ fn derive(root: &Element) -> Result<Structure> {
         Ok(i + 1)
     };
     let mut state_index = [0; NX];
-    for (i, name) in quartercar::physics::model::st::NAMES.iter().enumerate() {
+    for (i, name) in quartercar_physics::model::st::NAMES.iter().enumerate() {
         state_index[i] = index_of(name, "state")?;
         if !vars.iter().any(|v| v.derivative == Some(state_index[i])) {
             return Err(format!(
