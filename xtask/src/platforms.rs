@@ -170,17 +170,17 @@ const NATIVE_ONLY_TESTS: &[(&str, &str)] = &[
 ];
 
 /// Unit tests of the workspace's libraries (the package, its lib target's
-/// name; fmu-model has none), run there too: the physics with the contact modes, the road, the
-/// discretization and the stepping, the QuarterCar binding with the corner, Skyhook, Body, both
-/// FMI layers, the instance registry (its two-thread tests, on each platform).
+/// name; the model trait and the FMI 3.0 layer have none), run there too: the physics with the
+/// contact modes, the road, the discretization and the stepping, the QuarterCar binding with the
+/// corner, Skyhook, Body, the FMI core with the instance registry (its two-thread tests, on each
+/// platform), the FMI 2.0 layer's resource URIs.
 const EMULATED_UNIT_TESTS: &[(&str, &str)] = &[
     ("quartercar-physics", "quartercar_physics"),
     ("quartercar", "quartercar"),
     ("skyhook", "skyhook"),
     ("body", "body"),
+    ("fmi-core", "fmi_core"),
     ("fmi2", "fmi2"),
-    ("fmi3", "fmi3"),
-    ("fmi-registry", "fmi_registry"),
 ];
 
 /// Random call sequences per FMU in the emulated conformance suite
