@@ -275,6 +275,69 @@ fn noted(log: &dyn Log) -> impl FnMut(Note) + '_ {
     move |note| log.log_with(Severity::Info, || note.to_string())
 }
 
+/// The largest value reference of a Real variable.
+const MAX_REAL_VR: usize = {
+    let (mut max, mut i) = (0, 0);
+    while i < RealVar::ALL.len() {
+        if RealVar::ALL[i].vr() as usize > max {
+            max = RealVar::ALL[i].vr() as usize;
+        }
+        i += 1;
+    }
+    max
+};
+
+/// Where a read finds a Real by value reference: an output i at i, a ride
+/// metric k at NY + k (the values computed once per step), anything else
+/// at [`ELSEWHERE`].
+const SLOTS: [u8; MAX_REAL_VR + 1] = {
+    let mut table = [ELSEWHERE; MAX_REAL_VR + 1];
+    let mut i = 0;
+    while i < RealVar::ALL.len() {
+        let slot = match ROLES[i] {
+            Role::Output(k) => k,
+            Role::Extra(m) => match m.metric() {
+                Some(k) => crate::physics::NY + k,
+                None => ELSEWHERE as usize,
+            },
+            _ => ELSEWHERE as usize,
+        };
+        table[RealVar::ALL[i].vr() as usize] = slot as u8;
+        i += 1;
+    }
+    table
+};
+
+/// [`SLOTS`] for a variable that is no output or metric (or no Real).
+const ELSEWHERE: u8 = u8::MAX;
+
+/// The Real variable `vr` (None: no Real variable): the outputs and metrics
+/// by one table load, the rest by role.
+#[inline]
+fn read_real(sim: &crate::physics::Readout<'_>, road: &RoadParams, vr: u32) -> Option<f64> {
+    let slot = usize::from(*SLOTS.get(vr as usize)?);
+    if slot < crate::physics::NY {
+        Some(sim.outputs()[slot])
+    } else if slot < crate::physics::NY + crate::physics::METRICS {
+        Some(sim.metric(slot - crate::physics::NY))
+    } else {
+        read_by_role(sim, road, vr)
+    }
+}
+
+/// A Real that is no output or metric.
+fn read_by_role(sim: &crate::physics::Readout<'_>, road: &RoadParams, vr: u32) -> Option<f64> {
+    Some(match role(RealVar::from_vr(vr)?) {
+        Role::Parameter(p) => sim.parameters().get(p),
+        Role::Road(r) => r.get(road),
+        Role::Input(i) => sim.inputs()[i],
+        Role::Output(i) => sim.outputs()[i],
+        Role::Extra(Extra::YRoad) => sim.road_height(),
+        Role::Extra(m) => sim.metric(m.metric()?),
+        Role::Derivative(i) => sim.derivatives()[i],
+    })
+}
+
 /// Orders 1 and 2 of an output derivative; others refused with the reason.
 fn derivative_order(var: RealVar, order: i32) -> Result<usize, String> {
     match order {
@@ -366,15 +429,15 @@ impl Model for QuarterCar {
 
     #[inline]
     fn get_real(&mut self, vr: u32) -> Option<f64> {
-        Some(match role(RealVar::from_vr(vr)?) {
-            Role::Parameter(p) => self.sim.parameters().get(p),
-            Role::Road(r) => r.get(&self.road),
-            Role::Input(i) => self.sim.inputs()[i],
-            Role::Output(i) => self.sim.outputs()[i],
-            Role::Extra(Extra::YRoad) => self.sim.road_height(),
-            Role::Extra(m) => self.sim.metric(m.metric()?),
-            Role::Derivative(i) => self.sim.derivatives()[i],
-        })
+        read_real(&self.sim.readout(), &self.road, vr)
+    }
+
+    fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), u32> {
+        let sim = self.sim.readout();
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            *o = read_real(&sim, &self.road, *vr).ok_or(*vr)?;
+        }
+        Ok(())
     }
 
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
@@ -662,6 +725,31 @@ mod tests {
         assert!(undeclared.is_empty(), "initial unknowns changing with undeclared knowns: {undeclared:?}");
         let unseen: Vec<_> = declared.difference(&observed).collect();
         assert!(unseen.is_empty(), "declared initial dependencies with no effect: {unseen:?}");
+    }
+
+    #[test]
+    fn a_read_by_slot_is_the_read_by_role() {
+        // Every Real read through the slot table gives the bits of its role's
+        // quantity, after steps with changing inputs, on a road with sinusoids.
+        let mut car = QuarterCar::new();
+        car.set_integer(IntegerVar::roadType.vr(), 6);
+        car.sim.initialize();
+        for k in 0..50 {
+            car.set_real(RealVar::F_A.vr(), 10.0 * f64::from(k));
+            car.do_step(f64::from(k) * 1e-3, 1e-3, &crate::fmi::NoLog).unwrap();
+        }
+        let vrs: Vec<u32> = RealVar::ALL.iter().map(|var| var.vr()).collect();
+        let mut values = vec![0.0; vrs.len()];
+        car.get_reals(&vrs, &mut values).unwrap();
+        for (var, value) in RealVar::ALL.iter().zip(&values) {
+            let sim = car.sim.readout();
+            let expected = read_by_role(&sim, &car.road, var.vr()).unwrap();
+            assert_eq!(value.to_bits(), expected.to_bits(), "{}", var.name());
+        }
+        let slots = RealVar::ALL.iter().filter(|var| SLOTS[var.vr() as usize] != ELSEWHERE).count();
+        assert_eq!(slots, crate::physics::NY + crate::physics::METRICS);
+        assert_eq!(car.get_reals(&[9], &mut [0.0]), Err(9));
+        assert_eq!(car.get_real(MAX_REAL_VR as u32 + 1), None);
     }
 
     #[test]

@@ -24,4 +24,4 @@ pub use road::{Road, RoadParams, RoadReal, RoadType};
 pub use saved::Saved;
 pub use simulator::Simulator;
 pub use solver::{Discretization, Solver};
-pub use stepping::{Extra, Known, METRICS, Note, StepError, Unknown};
+pub use stepping::{Extra, Known, METRICS, Note, Readout, StepError, Unknown};

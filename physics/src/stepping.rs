@@ -199,6 +199,30 @@ pub enum Known {
     State(usize),
 }
 
+/// The simulator with its outputs current ([`Simulator::readout`]): every
+/// [`Simulator`] reader, and the outputs without a check per read.
+#[derive(Clone, Copy, Debug)]
+pub struct Readout<'a> {
+    sim: &'a Simulator,
+}
+
+impl Readout<'_> {
+    /// The outputs now.
+    #[inline]
+    pub fn outputs(&self) -> &Output {
+        &self.sim.car.y
+    }
+}
+
+impl std::ops::Deref for Readout<'_> {
+    type Target = Simulator;
+
+    #[inline]
+    fn deref(&self) -> &Simulator {
+        self.sim
+    }
+}
+
 /// The ride metrics by index: 0 RMS a_A, 1 a_w, 2 RMS travel, 3 RMS dynamic
 /// tyre load over the static load.
 pub const METRICS: usize = 4;
@@ -335,6 +359,21 @@ impl Simulator {
     /// The outputs now (computed once after a step or a change).
     #[inline]
     pub fn outputs(&mut self) -> &Output {
+        self.update_outputs();
+        &self.car.y
+    }
+
+    /// Every value a master reads, with the outputs brought up to date once
+    /// for all of them (a read of many values checks once, not per value).
+    #[inline]
+    pub fn readout(&mut self) -> Readout<'_> {
+        self.update_outputs();
+        Readout { sim: self }
+    }
+
+    /// Compute the outputs if anything they depend on changed.
+    #[inline]
+    fn update_outputs(&mut self) {
         if !self.car.y_valid {
             let c = &self.car;
             let x = self.model_state();
@@ -346,7 +385,6 @@ impl Simulator {
             };
             self.car.y_valid = true;
         }
-        &self.car.y
     }
 
     /// Road plus y_S, and its slope, at the current time.
