@@ -430,11 +430,16 @@ impl RideMetrics {
     pub fn add(&mut self, filter: &WkFilter, h: f64, t: f64, next: Sample) -> bool {
         // Same rule as the model's cache: the filter is discretized for the
         // canonical step, which depends only on (h, t).
-        self.add_step(filter, h, crate::solver::canonical_step(h, t), next)
+        let Sample { a_body, travel, tire_force } = next;
+        self.add_step(filter, h, crate::solver::canonical_step(h, t), a_body, travel, tire_force)
     }
 
-    /// [`Self::add`] with the canonical step `hc` of (h, t) already known.
-    pub fn add_step(&mut self, filter: &WkFilter, h: f64, hc: f64, next: Sample) -> bool {
+    /// [`Self::add`] with the canonical step `hc` of (h, t) already known,
+    /// the sample by its values (in registers: a [`Sample`] argument goes
+    /// through memory, stored by field and loaded by pairs, which the store
+    /// buffer cannot forward).
+    pub fn add_step(&mut self, filter: &WkFilter, h: f64, hc: f64, a_body: f64, travel: f64, tire_force: f64) -> bool {
+        let next = Sample { a_body, travel, tire_force };
         // Two entries, like the model's cache: a master's h = t_(k+1) − t_k
         // can round to two neighbouring canonical steps in turn, and one
         // entry would then recompute the exponentials every step.

@@ -675,7 +675,8 @@ impl Simulator {
     ) -> Result<(), StepError> {
         let external = self.parameters().body_external;
         let car = &mut self.car;
-        if !(finite && car.metrics.add_step(&car.wk, h, hc, sample_of(y))) {
+        let next = sample_of(y);
+        if !(finite && car.metrics.add_step(&car.wk, h, hc, next.a_body, next.travel, next.tire_force)) {
             return Err(StepError::NotFinite { t, h });
         }
         car.x = x;
