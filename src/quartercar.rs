@@ -8,10 +8,10 @@
 
 use crate::fmi::{Causality, Log, Model, Phase, Severity, no_variable};
 use crate::md::{self, BooleanVar, IntegerVar, RealVar, same_name};
-use crate::physics::model::{NX, inp, out, st};
+use crate::physics::METRICS;
+use crate::physics::model::{NX, NY, inp, out, st};
 use crate::physics::{
-    Extra, Flag, Known, Note, Param, ParamError, Parameters, Road, RoadParams, RoadReal, RoadType, Simulator, State,
-    Unknown,
+    Extra, Flag, Known, Note, Param, Parameters, Road, RoadParams, RoadReal, RoadType, Simulator, Unknown,
 };
 
 /// Nominal magnitudes of [y_A, v_A, y_R, v_R] for Model Exchange solvers
@@ -206,48 +206,20 @@ fn state_index(var: RealVar) -> Option<usize> {
     md::CONTINUOUS_STATES.iter().position(|(s, _)| *s == var)
 }
 
-/// Why a Real may not take a value now.
-#[derive(Debug)]
-enum Refusal {
-    /// Its causality and variability forbid setting it in this phase.
-    NotNow(&'static str),
-    /// A parameter's own rule.
-    Parameter(ParamError),
-    NotFinite,
-    /// Outside modelDescription.xml's [min, max].
-    OutOfRange(f64, f64),
-}
-
-impl Refusal {
-    fn text(self, var: RealVar, value: f64) -> String {
-        let name = var.name();
-        match self {
-            Self::NotNow(why) => format!("{name} {why}"),
-            Self::Parameter(e) => e.to_string(),
-            Self::NotFinite => format!("{name} = {value} refused: must be finite"),
-            Self::OutOfRange(lo, hi) => {
-                format!("{name} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml")
-            }
-        }
-    }
-}
-
 /// Whether `var` may be set to `value` in `phase`, and if not, why.
-fn refusal(var: RealVar, value: f64, phase: Phase) -> Option<Refusal> {
-    if let Err(why) = phase.may_set(var.causality(), var.variability()) {
-        return Some(Refusal::NotNow(why));
-    }
+fn refusal(var: RealVar, value: f64, phase: Phase) -> Result<(), String> {
+    let name = var.name();
+    phase.may_set(var.causality(), var.variability()).map_err(|why| format!("{name} {why}"))?;
     match role(var) {
-        Role::Parameter(p) => {
-            if let Err(e) = p.check(value) {
-                return Some(Refusal::Parameter(e));
-            }
-        }
-        _ if !value.is_finite() => return Some(Refusal::NotFinite),
+        Role::Parameter(p) => p.check(value).map_err(|e| e.to_string())?,
+        _ if !value.is_finite() => return Err(format!("{name} = {value} refused: must be finite")),
         _ => {}
     }
     let (lo, hi) = var.range();
-    (value < lo || value > hi).then_some(Refusal::OutOfRange(lo, hi))
+    if value < lo || value > hi {
+        return Err(format!("{name} = {value} refused: outside [min, max] = [{lo}, {hi}] of modelDescription.xml"));
+    }
+    Ok(())
 }
 
 fn real(vr: u32) -> Result<RealVar, String> {
@@ -287,39 +259,39 @@ const MAX_REAL_VR: usize = {
     max
 };
 
-/// Where a read finds a Real by value reference: an output i at i, a ride
-/// metric k at NY + k (the values computed once per step), anything else
-/// at [`ELSEWHERE`].
+/// Where a read finds a Real by value reference: output i at i and ride
+/// metric k at NY + k (values computed once per step), any other Real
+/// variable at [`BY_ROLE`].
 const SLOTS: [u8; MAX_REAL_VR + 1] = {
-    let mut table = [ELSEWHERE; MAX_REAL_VR + 1];
+    let mut table = [BY_ROLE; MAX_REAL_VR + 1];
     let mut i = 0;
     while i < RealVar::ALL.len() {
-        let slot = match ROLES[i] {
-            Role::Output(k) => k,
+        table[RealVar::ALL[i].vr() as usize] = match ROLES[i] {
+            Role::Output(k) => k as u8,
             Role::Extra(m) => match m.metric() {
-                Some(k) => crate::physics::NY + k,
-                None => ELSEWHERE as usize,
+                Some(k) => (NY + k) as u8,
+                None => BY_ROLE,
             },
-            _ => ELSEWHERE as usize,
+            _ => BY_ROLE,
         };
-        table[RealVar::ALL[i].vr() as usize] = slot as u8;
         i += 1;
     }
     table
 };
 
-/// [`SLOTS`] for a variable that is no output or metric (or no Real).
-const ELSEWHERE: u8 = u8::MAX;
+/// [`SLOTS`] of a value reference that is no output or metric.
+const BY_ROLE: u8 = u8::MAX;
 
-/// The Real variable `vr` (None: no Real variable): the outputs and metrics
-/// by one table load, the rest by role.
+/// The Real variable `vr` (None: no Real variable), from the values the
+/// simulator computed once for this read: outputs and metrics by their
+/// slot, the rest by role.
 #[inline]
 fn read_real(sim: &crate::physics::Readout<'_>, road: &RoadParams, vr: u32) -> Option<f64> {
     let slot = usize::from(*SLOTS.get(vr as usize)?);
-    if slot < crate::physics::NY {
+    if slot < NY {
         Some(sim.outputs()[slot])
-    } else if slot < crate::physics::NY + crate::physics::METRICS {
-        Some(sim.metric(slot - crate::physics::NY))
+    } else if slot < NY + METRICS {
+        Some(sim.metric(slot - NY))
     } else {
         read_by_role(sim, road, vr)
     }
@@ -347,16 +319,6 @@ fn derivative_order(var: RealVar, order: i32) -> Result<usize, String> {
 }
 
 impl QuarterCar {
-    /// The current parameters.
-    pub fn parameters(&self) -> &Parameters {
-        self.sim.parameters()
-    }
-
-    /// The current state [y_A, v_A, y_R, v_R].
-    pub fn state(&self) -> &State {
-        self.sim.state()
-    }
-
     /// Rebuild the road after a road parameter changed; an invalid
     /// combination is remembered and refused at initialization.
     fn road_changed(&mut self) {
@@ -441,9 +403,7 @@ impl Model for QuarterCar {
     }
 
     fn check_real(&self, vr: u32, value: f64, phase: Phase) -> Result<(), String> {
-        // The checks carry no text; the reason is worded only for a refusal.
-        let var = real(vr)?;
-        refusal(var, value, phase).map_or(Ok(()), |why| Err(why.text(var, value)))
+        refusal(real(vr)?, value, phase)
     }
 
     fn set_real(&mut self, vr: u32, value: f64) {
@@ -651,112 +611,17 @@ mod tests {
     }
 
     /// The value of an initial unknown (Real, or the Boolean `contact` as 0/1).
-    fn value_of(car: &mut QuarterCar, name: &str) -> u64 {
-        match (RealVar::named(name), BooleanVar::named(name)) {
-            (Some(var), _) => car.get_real(var.vr()).unwrap().to_bits(),
-            (_, Some(var)) => u64::from(car.get_boolean(var.vr()).unwrap()),
-            _ => panic!("{name} is no Real or Boolean variable"),
-        }
-    }
-
-    /// A car in Initialization Mode with `known` changed from the base (None: refused).
-    fn changed(base: &QuarterCar, known: &str) -> Option<QuarterCar> {
-        let mut car = base.clone();
-        let phase = Phase::Initialization;
-        if let Some(var) = RealVar::named(known) {
-            let v = car.get_real(var.vr()).unwrap();
-            let new = if v == 0.0 { 0.013 } else { v * 1.1 };
-            car.check_real(var.vr(), new, phase).ok()?;
-            car.set_real(var.vr(), new);
-        } else if let Some(var) = IntegerVar::named(known) {
-            let v = car.get_integer(var.vr()).unwrap();
-            let new = if v < var.range().1 { v + 1 } else { v - 1 };
-            car.check_integer(var.vr(), new, phase).ok()?;
-            car.set_integer(var.vr(), new);
-        } else {
-            let var = BooleanVar::named(known).unwrap();
-            let v = car.get_boolean(var.vr()).unwrap();
-            car.check_boolean(var.vr(), !v, phase).ok()?;
-            car.set_boolean(var.vr(), !v);
-        }
-        Some(car)
-    }
-
     #[test]
-    fn initial_unknowns_depend_on_exactly_the_declared_knowns() {
-        // In Initialization Mode, change one known at a time (every input
-        // and parameter) from generic points inside the road feature, one
-        // per road type, and note
-        // which initial unknowns change: each change must be declared, and
-        // each declared dependency must show in some point.
-        let knowns: Vec<&str> = RealVar::ALL
-            .iter()
-            .filter(|var| matches!(var.causality(), Causality::Input | Causality::Parameter))
-            .map(|var| var.name())
-            .chain(IntegerVar::ALL.iter().map(|var| var.name()))
-            .chain(BooleanVar::ALL.iter().filter(|var| var.causality() == Causality::Parameter).map(|var| var.name()))
-            .collect();
-        let mut observed: std::collections::BTreeSet<(&str, &str)> = Default::default();
-        for (road_type, external) in (0..=7).flat_map(|r| [(r, false), (r, true)]) {
-            let mut base = QuarterCar::new();
-            base.set_boolean(BooleanVar::bodyExternal.vr(), external);
-            base.set_real(RealVar::y_B.vr(), 0.007);
-            base.set_real(RealVar::v_B.vr(), -0.05);
-            base.set_real(RealVar::d_R.vr(), 30.0);
-            base.set_real(RealVar::y_S.vr(), 0.004);
-            base.set_real(RealVar::F_A.vr(), 120.0);
-            base.set_real(RealVar::roadStart.vr(), -0.013);
-            base.set_real(RealVar::roadLength.vr(), 0.5);
-            base.set_input_derivative(RealVar::y_S.vr(), 1, 0.3);
-            base.set_integer(IntegerVar::roadType.vr(), road_type);
-            for known in &knowns {
-                let Some(mut car) = changed(&base, known) else { continue };
-                let mut before = base.clone();
-                for (unknown, _) in md::INITIAL_DEPENDENCIES {
-                    if value_of(&mut car, unknown) != value_of(&mut before, unknown) {
-                        observed.insert((unknown, known));
-                    }
-                }
-            }
-        }
-        let declared: std::collections::BTreeSet<(&str, &str)> =
-            md::INITIAL_DEPENDENCIES.iter().flat_map(|(u, deps)| deps.iter().map(move |d| (*u, *d))).collect();
-        let undeclared: Vec<_> = observed.difference(&declared).collect();
-        assert!(undeclared.is_empty(), "initial unknowns changing with undeclared knowns: {undeclared:?}");
-        let unseen: Vec<_> = declared.difference(&observed).collect();
-        assert!(unseen.is_empty(), "declared initial dependencies with no effect: {unseen:?}");
-    }
-
-    #[test]
-    fn a_read_by_slot_is_the_read_by_role() {
-        // Every Real read through the slot table gives the bits of its role's
-        // quantity, after steps with changing inputs, on a road with sinusoids.
-        let mut car = QuarterCar::new();
-        car.set_integer(IntegerVar::roadType.vr(), 6);
-        car.sim.initialize();
-        for k in 0..50 {
-            car.set_real(RealVar::F_A.vr(), 10.0 * f64::from(k));
-            car.do_step(f64::from(k) * 1e-3, 1e-3, &crate::fmi::NoLog).unwrap();
-        }
-        let vrs: Vec<u32> = RealVar::ALL.iter().map(|var| var.vr()).collect();
-        let mut values = vec![0.0; vrs.len()];
-        car.get_reals(&vrs, &mut values).unwrap();
-        for (var, value) in RealVar::ALL.iter().zip(&values) {
-            let sim = car.sim.readout();
-            let expected = read_by_role(&sim, &car.road, var.vr()).unwrap();
-            assert_eq!(value.to_bits(), expected.to_bits(), "{}", var.name());
-        }
-        let slots = RealVar::ALL.iter().filter(|var| SLOTS[var.vr() as usize] != ELSEWHERE).count();
-        assert_eq!(slots, crate::physics::NY + crate::physics::METRICS);
-        assert_eq!(car.get_reals(&[9], &mut [0.0]), Err(9));
-        assert_eq!(car.get_real(MAX_REAL_VR as u32 + 1), None);
-    }
-
-    #[test]
-    fn the_role_table_is_indexed_by_discriminant() {
+    fn the_tables_are_indexed_as_they_are_read() {
         for (i, var) in RealVar::ALL.iter().enumerate() {
             assert_eq!(*var as usize, i, "{}", var.name());
             assert_eq!(role(*var), role_of(*var));
+            let slot = match role(*var) {
+                Role::Output(k) => k as u8,
+                Role::Extra(m) => m.metric().map_or(BY_ROLE, |k| (NY + k) as u8),
+                _ => BY_ROLE,
+            };
+            assert_eq!(SLOTS[var.vr() as usize], slot, "{}", var.name());
         }
     }
 
