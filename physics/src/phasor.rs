@@ -312,17 +312,20 @@ impl RoadPhasors {
 
     /// Advance the chain by one sub-step of `delta` from `ta` and give
     /// X_p in `mode` and the road (y, ẏ) at `tb`: one product per sinusoid
-    /// when the canonical sub-step is the chain's, else (or when the chain
-    /// is long or far from tb) evaluated directly at `tb`.
+    /// by the chain's rotation when `tb` is within the phase correction of
+    /// the chain's next time (so the few-ulp jitter of a master's
+    /// t_next − t, which moves the canonical sub-step by a grid point, keeps
+    /// the chain), else (or when the chain is long) evaluated directly at
+    /// `tb`, starting a chain of the canonical sub-step.
     pub fn advance(&mut self, mode: Mode, ta: f64, tb: f64, delta: f64) -> (State, (f64, f64)) {
         let h = super::solver::canonical_step(delta, ta);
         let c = self.clock;
-        let same_h = c.h.to_bits() == h.to_bits() || (c.h == 0.0 && c.steps == 0);
-        let s = if c.anchor.is_finite() && same_h && c.steps < MAX_CHAIN {
-            self.clock = RoadClock { h, steps: c.steps + 1, ..c };
+        let chain_h = if c.h == 0.0 && c.steps == 0 { h } else { c.h };
+        let s = if c.anchor.is_finite() && c.steps < MAX_CHAIN {
+            self.clock = RoadClock { h: chain_h, steps: c.steps + 1, ..c };
             match self.correction(tb) {
                 Some(eps) => {
-                    self.rotations(h);
+                    self.rotations(chain_h);
                     self.rotate();
                     self.compute_sums(mode, tb, eps)
                 }

@@ -443,8 +443,11 @@ impl Simulator {
             // Without a breakpoint or switch the span is the master's h itself,
             // not a difference of times, so sub-steps do not depend on t.
             let span = if ta == t && tb == t_end { h } else { tb - ta };
-            let n = (span / CHECK_INTERVAL).ceil().max(1.0);
-            // Sub-steps of at most CHECK_INTERVAL: a step of 1e9 s would be 1e12 of them.
+            // Sub-steps of at most CHECK_INTERVAL, give or take the few ulps by
+            // which a master's t_next - t misses its nominal h (fmpy's 1 ms
+            // steps are 1e-3 (1 + 9e-16) as often as not): one sub-step, not two.
+            // A step of 1e9 s would be 1e12 of them.
+            let n = (span / CHECK_INTERVAL * (1.0 - 1e-12)).ceil().max(1.0);
             if n > MAX_SUB_STEPS {
                 return Err(SolverError::TooManySubSteps(h));
             }
