@@ -161,6 +161,7 @@ pub(crate) const EMULATED_TESTS: &[&str] = &[
     "model_description_checks",
     "freed_states",
     "expm_fallbacks",
+    "initial_unknowns",
 ];
 
 /// The quartercar package's test targets that run natively only, with the reason.
