@@ -395,11 +395,18 @@ impl Simulator {
     }
 
     /// y_road: y_S plus the built-in profile (+ 0.0 without one, as the sum
-    /// with the road gives): the road the outputs and the guards see, from
-    /// the phasors' sums where they are at the current time.
+    /// with the road gives); on a piece with sinusoids evaluated directly, a
+    /// function of t alone whatever steps led there.
     #[inline]
     pub fn road_height(&self) -> f64 {
-        if self.road().is_none() { self.car.u[inp::Y_S] + 0.0 } else { self.road_now().0 }
+        let c = &self.car;
+        if self.road().is_none() {
+            c.u[inp::Y_S] + 0.0
+        } else if !self.road().piece(c.t).sines.is_empty() {
+            c.u[inp::Y_S] + self.road().eval(c.t).0
+        } else {
+            self.road_now().0
+        }
     }
 
     /// Ride metric `k` (see [`METRICS`]) so far.
